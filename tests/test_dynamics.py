@@ -13,10 +13,11 @@ from hypothesis.errors import InvalidArgument
 from hypothesis import strategies as st
 
 import oracle
+from coordlearn import rng
 from coordlearn.domains import DOMAIN_NAMES, load_domain
 from coordlearn.dynamics import (COLLISION_UPDATES, DynamicsConfig, advance, bootstrap_cell,
                                  env_step, epsilon_greedy, greedy, kernel_args, ordered_moves,
-                                 seed_numba, td_target)
+                                 td_target)
 from coordlearn.params import Parameters
 
 PARAMS = Parameters()
@@ -332,44 +333,46 @@ def test_move_cost_is_learning_only():
 
 def test_greedy_random_ties_pick_every_tied_action():
     row = np.array([1.0, 3.0, 3.0, 3.0])
-    seed_numba(1234)
-    picks = [greedy(row, True) for _ in range(600)]
+    stream = rng.stream(1234)
+    picks = [greedy(row, True, stream) for _ in range(600)]
     counts = np.bincount(picks, minlength=4)
     assert counts[0] == 0
     assert (counts[1:] > 150).all()  # 200 expected each, sd about 11.5
-    seed_numba(99)
-    all_tied = np.bincount([greedy(np.zeros(4), True) for _ in range(800)], minlength=4)
+    stream = rng.stream(99)
+    all_tied = np.bincount([greedy(np.zeros(4), True, stream) for _ in range(800)], minlength=4)
     assert (all_tied > 150).all()
 
 
 def test_greedy_random_ties_are_seeded():
     row = np.zeros(4)
-    seed_numba(7)
-    first = [greedy(row, True) for _ in range(50)]
-    seed_numba(7)
-    assert [greedy(row, True) for _ in range(50)] == first
-    seed_numba(8)
-    assert [greedy(row, True) for _ in range(50)] != first
+    stream = rng.stream(7)
+    first = [greedy(row, True, stream) for _ in range(50)]
+    stream = rng.stream(7)
+    assert [greedy(row, True, stream) for _ in range(50)] == first
+    stream = rng.stream(8)
+    assert [greedy(row, True, stream) for _ in range(50)] != first
 
 
 def test_greedy_first_tie_and_unique_max():
-    assert greedy(np.array([1.0, 3.0, 3.0, 3.0]), False) == 1
-    assert greedy(np.zeros(4), False) == 0
-    assert greedy(np.array([-1.0, -1.0, -0.5, -1.0]), False) == 2
-    seed_numba(3)
-    assert {greedy(np.array([0.0, 0.0, 5.0, 0.0]), True) for _ in range(100)} == {2}
-    assert greedy(np.arange(16.0)[::-1].copy(), False) == 0
+    stream = rng.stream(3)
+    before = stream.copy()
+    assert greedy(np.array([1.0, 3.0, 3.0, 3.0]), False, stream) == 1
+    assert greedy(np.zeros(4), False, stream) == 0
+    assert greedy(np.array([-1.0, -1.0, -0.5, -1.0]), False, stream) == 2
+    assert np.array_equal(stream, before)  # first-index ties draw nothing
+    assert {greedy(np.array([0.0, 0.0, 5.0, 0.0]), True, stream) for _ in range(100)} == {2}
+    assert greedy(np.arange(16.0)[::-1].copy(), False, stream) == 0
 
 
 def test_epsilon_greedy_explores_at_rate_epsilon():
     row = np.array([0.0, 1.0, 0.0, 0.0])
-    seed_numba(5)
-    picks = np.array([epsilon_greedy(row, 0.1, True) for _ in range(20000)])
+    stream = rng.stream(5)
+    picks = np.array([epsilon_greedy(row, 0.1, True, stream) for _ in range(20000)])
     off = (picks != 1).mean()
     assert abs(off - 0.075) < 0.01  # 3/4 of the exploratory draws leave the greedy action
     counts = np.bincount(picks[picks != 1], minlength=4)[[0, 2, 3]]
     assert (counts > 0.25 * 0.075 * 20000).all()
-    seed_numba(5)
-    uniform = np.bincount([epsilon_greedy(row, 1.0, False) for _ in range(4000)], minlength=4)
+    stream = rng.stream(5)
+    uniform = np.bincount([epsilon_greedy(row, 1.0, False, stream) for _ in range(4000)], minlength=4)
     assert (np.abs(uniform - 1000) < 150).all()
-    assert {epsilon_greedy(row, 0.0, True) for _ in range(200)} == {1}
+    assert {epsilon_greedy(row, 0.0, True, stream) for _ in range(200)} == {1}

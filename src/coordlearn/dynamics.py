@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from . import rng
 from .params import check_choices
 
 COLLISION_UPDATES = ("terminal", "bootstrap_start", "bootstrap_next", "none")
@@ -155,12 +156,6 @@ def ordered_moves(moves: np.ndarray, action_order: str) -> np.ndarray:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def seed_numba(seed: int) -> None:
-    """Seed Numba's own generator; it must be done inside compiled code."""
-    np.random.seed(seed)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
     """One simultaneous step (steps 1 to 3 of the module docstring) on scalars.
 
@@ -202,6 +197,28 @@ def _reward(on, collided, p, n, goal, k):
     return 0.0, False
 
 
+class StepArrays(NamedTuple):
+    """Both robots' state as 2-element arrays, for the array helpers (:func:`env_step`,
+    :func:`advance`, :func:`start_episode`, :func:`record_step`) that IDL and CL use.
+
+    Allocated once per run by :meth:`allocate`, outside the compiled loop: the loops are
+    compiled without Numba's reference counting (``_nrt=False``, see :mod:`.approaches.il`),
+    and such a loop cannot allocate.
+    """
+
+    pos: np.ndarray  # the cells
+    active: np.ndarray  # not yet arrived
+    act: np.ndarray  # the actions chosen
+    nxt: np.ndarray  # the cells moved into
+    rew: np.ndarray  # the environment rewards
+    reached: np.ndarray  # reached the own goal in this step
+
+    @classmethod
+    def allocate(cls) -> "StepArrays":
+        return cls(np.zeros(2, np.int64), np.zeros(2, np.bool_), np.zeros(2, np.int64),
+                   np.zeros(2, np.int64), np.zeros(2), np.zeros(2, np.bool_))
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def env_step(moves, goals, pos, active, act, k, nxt, rew, reached):
     """:func:`step_pair` on arrays: writes the cells moved into into ``nxt``, the rewards
@@ -240,8 +257,9 @@ def bootstrap_cell(i, collided, reached, nxt, starts, k):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def greedy(q_row, tie_random):
-    """argmax of a Q row; ties broken uniformly at random (reservoir sampling) or to the first."""
+def greedy(q_row, tie_random, stream):
+    """argmax of a Q row; ties broken uniformly at random (reservoir sampling, drawing from
+    the :mod:`~coordlearn.rng` ``stream``) or to the first."""
     best = q_row[0]
     idx = 0
     count = 1
@@ -253,19 +271,19 @@ def greedy(q_row, tie_random):
             count = 1
         elif v == best and tie_random:
             count += 1
-            if np.random.random() * count < 1.0:
+            if rng.random(stream) * count < 1.0:
                 idx = a
     return idx
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def epsilon_greedy(q_row, epsilon, tie_random):
+def epsilon_greedy(q_row, epsilon, tie_random, stream):
     """The fixed epsilon-greedy policy of Section V-A."""
-    u = np.random.random()
+    u = rng.random(stream)
     if u < epsilon:
         # reuse the draw: u / epsilon is uniform on [0, 1) given u < epsilon
         return int(u / epsilon * q_row.shape[0])
-    return greedy(q_row, tie_random)
+    return greedy(q_row, tie_random, stream)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -14,6 +14,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..domains import Domain
+from .. import rng
 from ..dynamics import DynamicsConfig, EpisodeLog, Kernel, kernel_args, ordered_moves
 from ..params import Parameters
 
@@ -52,6 +53,7 @@ class Context:
     goals: np.ndarray
     seed: int
     log: EpisodeLog
+    stream: np.ndarray  # the run's random stream (:mod:`coordlearn.rng`), seeded with seed
 
     @classmethod
     def make(cls, domain: Domain, params: Parameters, dynamics: DynamicsConfig, seed: int,
@@ -59,7 +61,8 @@ class Context:
         return cls(domain, params, dynamics, kernel_args(params, dynamics),
                    ordered_moves(domain.moves, dynamics.action_order),
                    np.array(domain.starts, dtype=np.int64), np.array(domain.goals, dtype=np.int64),
-                   int(seed), EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled))
+                   int(seed), EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled),
+                   rng.stream(int(seed)))
 
 
 class Approach(abc.ABC):

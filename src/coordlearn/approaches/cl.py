@@ -101,9 +101,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..dynamics import (NO_UPDATE, advance, bootstrap_cell, env_step, epsilon_greedy,
-                        greedy, joint_bootstrap, record_step, row_max, seed_numba,
+from ..dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
+                        epsilon_greedy, greedy, joint_bootstrap, record_step, row_max,
                         start_episode, td_target)
+from .. import rng
 from ..params import check_choices
 from .base import Approach, Context, RunResult
 
@@ -227,13 +228,18 @@ def find_centres(counts, delta, rule, dist, radius, centres):
                 m += 1
         return m
     if rule == 2:  # mass: the fewest cells holding delta of the collisions
-        order = np.argsort(-counts, kind="mergesort")  # stable: ties to the lower index
         acc = 0.0
-        for j in range(n):
+        for _ in range(n):
             if acc >= delta * total * tol:
                 break
-            centres[order[j]] = True
-            acc += counts[order[j]]
+            # the most collisions among the cells not yet taken, ties to the lower index (a
+            # selection rather than a sort: the loop that calls this cannot allocate)
+            best = -1
+            for s in range(n):
+                if not centres[s] and (best < 0 or counts[s] > counts[best]):
+                    best = s
+            centres[best] = True
+            acc += counts[best]
             m += 1
         return m
     # cover: greedily add the centre whose region adds most, until the region holds delta
@@ -352,28 +358,20 @@ def independent_value(i, b, b_other, q, region, dist, radius, scan_check,
     return row_max(q[i, b])
 
 
-@njit(cache=True)
-def cl_loop(moves, starts, goals, dist, k, seed, episodes, n_off, delta, radius, rule,
+@njit(cache=True, _nrt=False)  # no reference counting, as the IL loop (il.py)
+def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radius, rule,
             scan_check, seen_outside_optimistic, optimistic_bootstrap, joint_explore, returns,
             collided_log, steps_log, arrival_step, sample_of, traj, q, joint, created, counts,
-            centres, region):
+            centres, region, arrays, bcell, est, members):
     """Learn ``episodes`` episodes (the module docstring's steps 1 to 5).
 
     ``q`` (2, N, 4), ``joint`` (N, N, 16) and ``created`` (N, N, 16) are the tables;
     ``counts``, ``centres`` and ``region`` (N,) are filled in place.  Returns the number of
-    centres.
+    centres.  ``arrays`` (:class:`StepArrays`), ``bcell`` (2,), ``est`` (4,) and ``members``
+    (N,) are scratch space.
     """
-    seed_numba(seed)
     n = moves.shape[0]
-    pos = np.empty(2, np.int64)
-    active = np.empty(2, np.bool_)
-    act = np.zeros(2, np.int64)
-    nxt = np.empty(2, np.int64)
-    rew = np.empty(2)
-    reached = np.empty(2, np.bool_)
-    bcell = np.empty(2, np.int64)
-    est = np.empty(4)
-    members = np.empty(n, np.int64)
+    pos, active, act, nxt, rew, reached = arrays
     n_members = 0
     n_centres = 0
     for s in range(n):
@@ -397,18 +395,18 @@ def cl_loop(moves, starts, goals, dist, k, seed, episodes, n_off, delta, radius,
             ja = 0
             if coord:
                 ensure_joint(pos[0], pos[1], q, joint, created)
-                if joint_explore and np.random.random() < k.epsilon:
-                    ja = np.random.randint(16)
+                if joint_explore and rng.random(stream) < k.epsilon:
+                    ja = rng.randint(stream, 16)
                     act[0] = ja // 4
                     act[1] = ja % 4
                 else:
-                    ja = greedy(joint[pos[0], pos[1]], k.tie_random)
+                    ja = greedy(joint[pos[0], pos[1]], k.tie_random, stream)
                     act[0] = ja // 4
                     act[1] = ja % 4
                     if not joint_explore:
                         for i in range(2):
-                            if np.random.random() < k.epsilon:
-                                act[i] = np.random.randint(4)
+                            if rng.random(stream) < k.epsilon:
+                                act[i] = rng.randint(stream, 4)
                         ja = act[0] * 4 + act[1]
             else:
                 for i in range(2):
@@ -418,9 +416,9 @@ def cl_loop(moves, starts, goals, dist, k, seed, episodes, n_off, delta, radius,
                                                   scan_check, seen_outside_optimistic)
                                 and optimistic_row(i, pos[i], members, n_members, joint,
                                                    created, est)):
-                            act[i] = epsilon_greedy(est, k.epsilon, k.tie_random)
+                            act[i] = epsilon_greedy(est, k.epsilon, k.tie_random, stream)
                         else:
-                            act[i] = epsilon_greedy(q[i, pos[i]], k.epsilon, k.tie_random)
+                            act[i] = epsilon_greedy(q[i, pos[i]], k.epsilon, k.tie_random, stream)
             collided = env_step(moves, goals, pos, active, act, k, nxt, rew, reached)
             if collided and ep < n_off:
                 if nxt[0] == nxt[1]:
@@ -526,7 +524,7 @@ class CL(Approach):
         region = np.zeros(n, dtype=np.bool_)
         dist = np.ascontiguousarray(ctx.domain.distances, dtype=np.int64)
         log = ctx.log
-        n_centres = cl_loop(ctx.moves, ctx.starts, ctx.goals, dist, ctx.kernel, ctx.seed,
+        n_centres = cl_loop(ctx.moves, ctx.starts, ctx.goals, dist, ctx.kernel, ctx.stream,
                             ctx.params.episodes, int(ctx.params.offline_episodes),
                             float(ctx.params.delta), self.scanning_distance(ctx.params),
                             CENTRE_RULES.index(opts.centre_rule), bool(opts.scan_check),
@@ -534,7 +532,8 @@ class CL(Approach):
                             opts.joint_exploration == "joint",
                             log.returns, log.collided, log.steps, log.arrival_step,
                             log.sample_of, log.trajectories, q, joint, created, counts,
-                            centres, region)
+                            centres, region, StepArrays.allocate(), np.zeros(2, np.int64),
+                            np.zeros(4), np.zeros(n, np.int64))
         tables = CLTables(q, joint, created, counts, centres, region)
         self.last_tables = tables
         c = tables.coordinated_cells

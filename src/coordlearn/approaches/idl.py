@@ -19,8 +19,9 @@ import numpy as np
 from numba import njit
 
 from ..domains import Domain
-from ..dynamics import (NO_UPDATE, advance, bootstrap_cell, env_step, epsilon_greedy,
-                        record_step, row_max, seed_numba, start_episode, td_target)
+from ..dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
+                        epsilon_greedy, record_step, row_max, start_episode, td_target)
+from .. import rng
 from ..params import check_choices
 from .base import Approach, Context, RunResult
 
@@ -139,29 +140,22 @@ def adjust_degrees(conflict, in_traj, trace, psi, xi, diffusion, decay, normalis
         normalise_xi(psi, xi)
 
 
-@njit(cache=True)
-def idl_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, steps_log,
+@njit(cache=True, _nrt=False)  # no reference counting, as the IL loop (il.py)
+def idl_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
              arrival_step, sample_of, traj, q, qc, present, xi, trace, psi, vision, radius,
              diffusion, decay, normalise_episode, qc_copy, reset_trajectory, conflict_next,
-             counts):
+             counts, arrays, perceived, js, in_traj):
     """Learn ``episodes`` episodes of Algorithm 2 for both robots.
 
     ``q`` (2, N, 4), ``qc`` (2, N * N, 4), ``present`` (2, N * N), ``xi``, ``trace``, ``psi``
     (2, N) are learnt in place; ``vision`` (N, N) holds the distances that line 6 compares
     with ``radius``; ``diffusion`` is :func:`diffusion_matrix`; ``counts[i]`` collects robot
-    i's (actions taken, actions taken from Q_c).
+    i's (actions taken, actions taken from Q_c).  ``arrays`` (:class:`StepArrays`),
+    ``perceived`` and ``js`` (2,) and ``in_traj`` (2, N) are scratch space.
     """
-    seed_numba(seed)
     n = moves.shape[0]
-    pos = np.empty(2, np.int64)
-    active = np.empty(2, np.bool_)
-    act = np.zeros(2, np.int64)
-    nxt = np.empty(2, np.int64)
-    rew = np.empty(2)
-    reached = np.empty(2, np.bool_)
-    perceived = np.zeros(2, np.bool_)
-    js = np.zeros(2, np.int64)
-    in_traj = np.zeros((2, n), np.bool_)
+    pos, active, act, nxt, rew, reached = arrays
+    in_traj[:, :] = False
     for ep in range(episodes):
         start_episode(ep, starts, pos, active, sample_of, traj)
         if reset_trajectory:
@@ -173,7 +167,7 @@ def idl_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, ste
                 if not active[i]:
                     continue
                 j = 1 - i
-                tau = np.random.random()  # line 4
+                tau = rng.random(stream)  # line 4
                 s = pos[i]
                 # lines 5-6: coordinate with probability 1 - xi, but only an active robot
                 # within the perception distance can be seen
@@ -182,14 +176,15 @@ def idl_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, ste
                     js[i] = s * n + pos[j]
                     if not present[i, js[i]]:  # lines 8-9
                         present[i, js[i]] = True
-                        if qc_copy:
-                            qc[i, js[i]] = q[i, s]
+                        if qc_copy:  # element by element: a row copy would allocate
+                            for a in range(4):
+                                qc[i, js[i], a] = q[i, s, a]
                         else:
                             qc[i, js[i]] = k.initial_q
-                    act[i] = epsilon_greedy(qc[i, js[i]], k.epsilon, k.tie_random)  # line 10
+                    act[i] = epsilon_greedy(qc[i, js[i]], k.epsilon, k.tie_random, stream)  # line 10
                     counts[i, 1] += 1
                 else:
-                    act[i] = epsilon_greedy(q[i, s], k.epsilon, k.tie_random)  # lines 11-12
+                    act[i] = epsilon_greedy(q[i, s], k.epsilon, k.tie_random, stream)  # lines 11-12
                 counts[i, 0] += 1
                 in_traj[i, s] = True  # line 13: only membership is ever asked of the list
             collided = env_step(moves, goals, pos, active, act, k, nxt, rew, reached)
@@ -247,13 +242,15 @@ class IDL(Approach):
                            xi=np.ones((2, n)), trace=np.zeros((2, n)), psi=np.zeros((2, n)))
         counts = np.zeros((2, 2), dtype=np.int64)
         log = ctx.log
-        idl_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.seed, ctx.params.episodes,
+        idl_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
                  log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
                  log.trajectories, tables.q, tables.qc, tables.present, tables.xi,
                  tables.trace, tables.psi, vision_distances(ctx.domain, o.vision_metric),
                  float(ctx.params.perception_distance), diffusion_matrix(ctx.domain),
                  float(decay), o.normalise == "episode", o.qc_init == "copy",
-                 o.trajectory_reset == "episode", o.conflict_cell == "next", counts)
+                 o.trajectory_reset == "episode", o.conflict_cell == "next", counts,
+                 StepArrays.allocate(), np.zeros(2, np.bool_), np.zeros(2, np.int64),
+                 np.zeros((2, n), np.bool_))
         self.last_tables = tables
         joint = float(tables.joint_states.mean())
         states = n + joint

@@ -10,20 +10,22 @@ import numpy as np
 from numba import njit
 
 from ..dynamics import (NO_UPDATE, advance_pair, bootstrap, epsilon_greedy, record_pair,
-                        record_start, row_max, seed_numba, step_pair, td_target)
+                        record_start, row_max, step_pair, td_target)
 from .. import traces
 from .base import Approach, Context, RunResult
 
 
-@njit(cache=True, error_model="numpy")
-def il_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, steps_log,
+# Compiled without Numba's reference counting (``_nrt=False``): the loop allocates nothing,
+# and the counts Numba would otherwise update atomically for every array handed to an
+# inlined helper (a Q row, the log arrays, the random stream) were most of a step's cost.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def il_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
             arrival_step, sample_of, traj, q, e, buf, nbuf):
     """Learn ``episodes`` episodes; ``q`` is the ``(2, N, 4)`` pair of Q-tables.
 
     ``e``, ``buf``, ``nbuf`` are the Q(lambda) traces (:mod:`coordlearn.traces`), used only
     when ``k.use_trace``.
     """
-    seed_numba(seed)
     n = moves.shape[0]
     qf = q.reshape(-1)
     # The two robots' choices and updates are written out rather than looped over or put in
@@ -40,13 +42,13 @@ def il_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, step
             a0 = 0
             a1 = 0
             if on0:
-                a0 = epsilon_greedy(q[0, p0], k.epsilon, k.tie_random)
+                a0 = epsilon_greedy(q[0, p0], k.epsilon, k.tie_random, stream)
                 if k.use_trace:
                     if q[0, p0, a0] != row_max(q[0, p0]):
                         traces.clear(e, buf, nbuf, 0)  # Watkins: exploration cuts traces
                     traces.visit(e, buf, nbuf, 0, p0 * 4 + a0)
             if on1:
-                a1 = epsilon_greedy(q[1, p1], k.epsilon, k.tie_random)
+                a1 = epsilon_greedy(q[1, p1], k.epsilon, k.tie_random, stream)
                 if k.use_trace:
                     if q[1, p1, a1] != row_max(q[1, p1]):
                         traces.clear(e, buf, nbuf, 1)
@@ -92,7 +94,7 @@ class IL(Approach):
         q = np.full((2, n, 4), ctx.kernel.initial_q)
         log = ctx.log
         e, buf, nbuf = traces.allocate(2, q.size if ctx.kernel.use_trace else 1)
-        il_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.seed, ctx.params.episodes,
+        il_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
                 log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
                 log.trajectories, q, e, buf, nbuf)
         return RunResult(log, states=n, actions=4, q_values=4 * n)

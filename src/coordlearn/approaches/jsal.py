@@ -10,20 +10,20 @@ import numpy as np
 from numba import njit
 
 from ..dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair, record_pair,
-                        record_start, row_max, seed_numba, step_pair, td_target)
-from .. import traces
+                        record_start, row_max, step_pair, td_target)
+from .. import rng, traces
 from .base import Approach, Context, RunResult
 
 
 @njit(cache=True)
-def jsal_greedy(q_row, on0, on1, k):
+def jsal_greedy(q_row, on0, on1, k, stream):
     """Greedy joint action a_1 * 4 + a_2; with ``jsal_fixed_arrived`` an arrived robot's part
     is held at action 0 and only the other robot's four entries compete."""
     if not k.jsal_fixed_arrived or (on0 and on1):
-        return greedy(q_row, k.tie_random)
+        return greedy(q_row, k.tie_random, stream)
     if on0:
-        return greedy(q_row[0:16:4], k.tie_random) * 4
-    return greedy(q_row[0:4], k.tie_random)
+        return greedy(q_row[0:16:4], k.tie_random, stream) * 4
+    return greedy(q_row[0:4], k.tie_random, stream)
 
 
 @njit(cache=True)
@@ -37,8 +37,11 @@ def jsal_max(q_row, next0, next1, k):
     return row_max(q_row[0:4])
 
 
-@njit(cache=True, error_model="numpy")
-def jsal_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, steps_log,
+# Compiled without Numba's reference counting (``_nrt=False``; see :mod:`.il`): the loop allocates nothing,
+# and the counts Numba would otherwise update atomically for every array handed to an
+# inlined helper (a Q row, the log arrays, the random stream) were most of a step's cost.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def jsal_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
               arrival_step, sample_of, traj, q, e, buf, nbuf, vmax):
     """Learn ``episodes`` episodes; ``q`` is the ``(N * N, 16)`` joint Q-table.
 
@@ -46,7 +49,6 @@ def jsal_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, st
     when ``k.use_trace``.  ``vmax[js]`` caches max_a Q(js, a) for the one-step update (the
     maximum over 16 entries is much of a step's work); it is exact, not an approximation.
     """
-    seed_numba(seed)
     n = moves.shape[0]
     qf = q.reshape(-1)
     for ep in range(episodes):
@@ -58,17 +60,17 @@ def jsal_loop(moves, starts, goals, k, seed, episodes, returns, collided_log, st
         t = 0
         while t < k.step_cap:
             js = p0 * n + p1
-            if k.jsal_joint_exploration and np.random.random() < k.epsilon:
-                ja = np.random.randint(16)
+            if k.jsal_joint_exploration and rng.random(stream) < k.epsilon:
+                ja = rng.randint(stream, 16)
             else:
-                ja = jsal_greedy(q[js], on0, on1, k)
+                ja = jsal_greedy(q[js], on0, on1, k, stream)
             a0 = ja // 4
             a1 = ja % 4
             if not k.jsal_joint_exploration:
-                if on0 and np.random.random() < k.epsilon:
-                    a0 = np.random.randint(4)
-                if on1 and np.random.random() < k.epsilon:
-                    a1 = np.random.randint(4)
+                if on0 and rng.random(stream) < k.epsilon:
+                    a0 = rng.randint(stream, 4)
+                if on1 and rng.random(stream) < k.epsilon:
+                    a1 = rng.randint(stream, 4)
                 ja = a0 * 4 + a1
             if k.use_trace:
                 if q[js, ja] != row_max(q[js]):
@@ -119,7 +121,7 @@ class JSAL(Approach):
         q = np.full((n * n, 16), ctx.kernel.initial_q)
         log = ctx.log
         e, buf, nbuf = traces.allocate(1, q.size if ctx.kernel.use_trace else 1)
-        jsal_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.seed, ctx.params.episodes,
+        jsal_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
                   log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
                   log.trajectories, q, e, buf, nbuf, np.full(n * n, ctx.kernel.initial_q))
         return RunResult(log, states=n * n, actions=16, q_values=16 * n * n)
