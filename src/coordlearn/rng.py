@@ -8,7 +8,8 @@ checks this number for number), so the results are those of the global generator
 
 Why not the global generator?  Numba keeps it in thread-local storage and fetches it through
 a C helper on every draw; with the state in an array that the loop owns, a draw costs about
-3 ns instead of 8, and the learners draw several numbers per step.  An explicit state is
+1.6 ns instead of 8 (``benchmarks/benchmark.py`` shows what that does to a step), and the
+learners draw several numbers per step.  An explicit state is
 also what Gymnasium and NumPy recommend (no hidden global), and is safe in threads.
 
 The layout is ``state[0:624]`` the twister's words, ``state[624:1248]`` the same words
@@ -49,7 +50,12 @@ def stream(seed: int) -> np.ndarray:
 @njit(cache=True, inline="always")
 def _twist(state):
     """Regenerate all 624 words (the reference implementation's three loops) and temper
-    them into ``state[624:1248]``."""
+    them into ``state[624:1248]``.
+
+    Inlined into every draw rather than called: with a call on a draw's path, Numba counts
+    references to ``state`` around each draw in a loop that keeps reference counting, which
+    made a draw five times slower.
+    """
     upper = np.uint32(0x80000000)
     lower = np.uint32(0x7FFFFFFF)
     matrix = np.uint32(0x9908B0DF)
