@@ -50,3 +50,20 @@ def test_the_study_scored_every_grid_candidate_at_the_full_protocol():
     assert (per_cell == 25).all()
     assert set(runs["approach"]) == {"IL", "JSAL"}  # CL's and IDL's rows are never used
     assert isinstance(IDENTIFIED.dynamics, DynamicsConfig)
+
+
+def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
+    from coordlearn.identify import Candidate, Study
+    from coordlearn.params import Parameters
+
+    params = Parameters(runs=3, episodes=300, averaged_episodes=100)
+    first, second = (Candidate("a", LITERAL.dynamics),
+                     Candidate("b", LITERAL.dynamics.replace(initial_q=1.0)))
+    domains = ("HG", "TR")
+    one_go = Study(tmp_path / "one", params, seed=0, jobs=1)
+    expected = [one_go.score(c, domains) for c in (first, second)]
+    Study(tmp_path / "resumed", params, seed=0, jobs=1).score(first, domains)  # interrupted
+    resumed = Study(tmp_path / "resumed", params, seed=0, jobs=1)  # picks up runs.csv
+    for cand, want in zip((first, second), expected):
+        pd.testing.assert_frame_equal(resumed.score(cand, domains), want, check_exact=True)
+    assert (tmp_path / "one" / "runs.csv").read_bytes() == (tmp_path / "resumed" / "runs.csv").read_bytes()

@@ -173,8 +173,11 @@ class Study:
                                  "steps_max": r.extras["steps_max"],
                                  "steps_mean": r.extras["steps_mean"],
                                  "arrived_fraction": r.arrived_fraction} for r in results])
-            self.runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
-            write_csv_atomic(self.runs, self.out / "runs.csv")
+            runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
+            write_csv_atomic(runs, self.out / "runs.csv")
+            # score from what is stored (6 significant digits), not from the unrounded runs
+            # in memory: a resumed study then gives the same scores as one run in one go
+            self.runs = pd.read_csv(self.out / "runs.csv")
         mine = self.runs[self.runs["key"].isin(list(keys.values()))]
         return mine
 
