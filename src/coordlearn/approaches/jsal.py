@@ -37,9 +37,7 @@ def jsal_max(q_row, next0, next1, k):
     return row_max(q_row[0:4])
 
 
-# Compiled without Numba's reference counting (``_nrt=False``; see :mod:`.il`): the loop allocates nothing,
-# and the counts Numba would otherwise update atomically for every array handed to an
-# inlined helper (a Q row, the log arrays, the random stream) were most of a step's cost.
+# Compiled without reference counting, as the IL loop (il.py says why).
 @njit(cache=True, error_model="numpy", _nrt=False)
 def jsal_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
               arrival_step, sample_of, traj, q, e, buf, nbuf, vmax):
