@@ -35,10 +35,10 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import oracle  # noqa: E402
 
-from coordlearn.approaches.il import IL  # noqa: E402
-from coordlearn.approaches.jsal import JSAL  # noqa: E402
+from coordlearn.learners.il import IL  # noqa: E402
+from coordlearn.learners.jsal import JSAL  # noqa: E402
 from coordlearn.params import Parameters  # noqa: E402
-from coordlearn.readings import IDENTIFIED, LITERAL  # noqa: E402
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL  # noqa: E402
 
 DOMAINS = ("HG", "TR", "CMU")
 READINGS = (IDENTIFIED, LITERAL)

@@ -1,5 +1,5 @@
 """A plain-Python oracle of the two-robot dynamics and of IL, written from the rules in the
-docstrings of :mod:`coordlearn.dynamics` and its ``DynamicsConfig`` (Section V-A of the paper),
+docstrings of :mod:`coordlearn.env.dynamics` and its ``DynamicsConfig`` (Section V-A of the paper),
 not from the compiled code.
 
 Only the data classes are shared with the package (``Domain``, ``DynamicsConfig``,
@@ -24,8 +24,8 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
-from coordlearn.domains import Domain
-from coordlearn.dynamics import DynamicsConfig
+from coordlearn.env.domains import Domain
+from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.params import Parameters
 
 TERMINAL = -1   # the update target is the reward alone

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordlearn.approaches import get_approach
-from coordlearn.approaches.cl import (CENTRE_RULES, CL, CLOptions, cl_counts, find_centres,
+from coordlearn.learners import get_approach
+from coordlearn.learners.cl import (CENTRE_RULES, CL, CLOptions, cl_counts, find_centres,
                                       mark_region)
-from coordlearn.approaches.il import IL
-from coordlearn.domains import load_domain
+from coordlearn.learners.il import IL
+from coordlearn.env.domains import load_domain
 from coordlearn.params import Parameters
-from coordlearn.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 
 # region detection needs only the off-line phase (N_off = 1,000 episodes)
 PARAMS = Parameters().replace(episodes=1500, averaged_episodes=100)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from coordlearn.compare import CLAIMS, conflict_cells, evaluate_claims, side_by_side
-from coordlearn.domains import load_domain
-from coordlearn.reporting import paper_tables
+from coordlearn.paper.compare import CLAIMS, conflict_cells, evaluate_claims, side_by_side
+from coordlearn.env.domains import load_domain
+from coordlearn.experiment.reporting import paper_tables
 
 
 def test_every_table_claim_holds_on_the_papers_own_numbers():
@@ -43,7 +43,7 @@ def test_side_by_side_puts_paper_and_ours_in_one_row():
 
 
 def test_claims_report_explains_every_claim_under_every_reading():
-    from coordlearn.compare import WHY, claim_counts, claims_report
+    from coordlearn.paper.compare import WHY, claim_counts, claims_report
 
     assert set(WHY) == {c.text for c in CLAIMS}
     paper = paper_tables()
@@ -58,7 +58,7 @@ def test_claims_report_explains_every_claim_under_every_reading():
 
 
 def test_headline_has_the_papers_rewards():
-    from coordlearn.compare import headline
+    from coordlearn.paper.compare import headline
 
     table = headline({"ours": paper_tables()}).set_index("domain")
     assert len(table) == 9
@@ -67,9 +67,9 @@ def test_headline_has_the_papers_rewards():
 
 
 def test_identification_helpers():
-    from coordlearn.compare import (candidate_of, load_identification, near_best, row_z,
+    from coordlearn.paper.compare import (candidate_of, load_identification, near_best, row_z,
                                     unfit_rows)
-    from coordlearn.readings import IDENTIFIED, LITERAL
+    from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 
     readings = load_identification("readings")
     assert candidate_of(readings, LITERAL.dynamics) == "literal"

@@ -1,4 +1,4 @@
-"""The map loader (coordlearn.domains) on the nine maps and on malformed inputs."""
+"""The map loader (coordlearn.env.domains) on the nine maps and on malformed inputs."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coordlearn.domains import (ACTIONS, DOMAIN_NAMES, OFFSETS, MapError, load_domain,
-                                load_map, maps_dir, parse_map)
+from coordlearn.env.domains import (ACTIONS, DOMAIN_NAMES, OFFSETS, MapError, load_domain,
+                                    load_map, parse_map)
+from coordlearn.paths import PACKAGE_DATA, maps_dir
 
-MAPS = Path(__file__).resolve().parents[1] / "data" / "maps"
+MAPS = PACKAGE_DATA / "maps"
 
 #: Free-cell counts as the map headers declare them (README's provenance table).
 CELLS = {"HG": 21, "TTG": 25, "TR": 36, "ISR": 43, "MIT": 50, "PTG": 52, "CIT": 70,
@@ -176,7 +177,7 @@ def test_unknown_domain_names_the_choices():
     assert load_domain(" hg ").name == "HG"  # case and blanks do not matter
 
 
-def test_maps_dir_is_the_repository_data():
+def test_maps_dir_is_the_package_data():
     assert maps_dir().resolve() == MAPS
 
 

@@ -1,4 +1,4 @@
-"""The compiled two-robot dynamics (coordlearn.dynamics) against the plain-Python oracle, and
+"""The compiled two-robot dynamics (coordlearn.env.dynamics) against the plain-Python oracle, and
 hand-built cases of the reward and collision accounting."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from hypothesis.errors import InvalidArgument
 from hypothesis import strategies as st
 
 import oracle
-from coordlearn import rng
-from coordlearn.domains import DOMAIN_NAMES, load_domain
-from coordlearn.dynamics import (COLLISION_UPDATES, DynamicsConfig, advance, bootstrap_cell,
+from coordlearn.env import rng
+from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.dynamics import (COLLISION_UPDATES, DynamicsConfig, advance, bootstrap_cell,
                                  env_step, epsilon_greedy, greedy, kernel_args, ordered_moves,
                                  td_target)
 from coordlearn.params import Parameters

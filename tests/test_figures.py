@@ -1,14 +1,14 @@
-"""The tables behind Figs. 5 to 7 (coordlearn.figures), on the committed results."""
+"""The tables behind Figs. 5 to 7 (coordlearn.paper.figures), on the committed results."""
 
 import numpy as np
 import pandas as pd
 
-from coordlearn.reporting import transitions_frame
+from coordlearn.experiment.reporting import transitions_frame
 import pytest
 
-from coordlearn import figures
-from coordlearn.compare import load_summary, results_dir
-from coordlearn.domains import SMALL_DOMAINS, load_domain
+from coordlearn.paper import figures
+from coordlearn.paper.compare import load_summary, results_dir
+from coordlearn.env.domains import SMALL_DOMAINS, load_domain
 
 READINGS = [r for r in ("literal", "identified") if (results_dir(r) / "summary.csv").exists()]
 pytestmark = pytest.mark.skipif(not READINGS, reason="no committed results")

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordlearn.approaches import get_approach
-from coordlearn.approaches.idl import IDL, IDLOptions, vision_distances
-from coordlearn.domains import load_domain
+from coordlearn.learners import get_approach
+from coordlearn.learners.idl import IDL, IDLOptions, vision_distances
+from coordlearn.env.domains import load_domain
 from coordlearn.params import Parameters
-from coordlearn.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 
 PARAMS = Parameters().replace(episodes=3000, averaged_episodes=500)
 

@@ -1,4 +1,4 @@
-"""IL and JSAL (coordlearn.approaches.il / jsal): what they learn, what they count, that a seed
+"""IL and JSAL (coordlearn.learners.il / jsal): what they learn, what they count, that a seed
 fixes a run, and that the compiled IL behaves like the plain-Python oracle."""
 
 from __future__ import annotations
@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import oracle
-from coordlearn.approaches.il import IL
-from coordlearn.approaches.jsal import JSAL
-from coordlearn.domains import DOMAIN_NAMES, load_domain
-from coordlearn.dynamics import ordered_moves
+from coordlearn.learners.il import IL
+from coordlearn.learners.jsal import JSAL
+from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.dynamics import ordered_moves
 from coordlearn.params import Parameters
-from coordlearn.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 
 PARAMS = Parameters()
 LOG_FIELDS = ("returns", "collided", "steps", "arrival_step", "sampled", "sample_of",

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from coordlearn.lemma import (COUNTEREXAMPLE, DEGENERATE, NO_SOLUTION, Instance, check_instance,
+from coordlearn.paper.lemma import (COUNTEREXAMPLE, DEGENERATE, NO_SOLUTION, Instance, check_instance,
                               check_many, independent_degree, random_instance, solutions,
                               xi_of_weight)
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from coordlearn.mdp import (MDP, bellman_backup, company_mdp, greedy_policy, q_learning,
+from coordlearn.paper.mdp import (MDP, bellman_backup, company_mdp, greedy_policy, q_learning,
                             value_iteration, value_iteration_table)
 
 

@@ -1,4 +1,4 @@
-"""Fig. 3 helpers of coordlearn.plotting: q_relation_frame, draw_q_relation, plot_q_relation."""
+"""Fig. 3 helpers of coordlearn.paper.plotting: q_relation_frame, draw_q_relation, plot_q_relation."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from coordlearn import plotting
-from coordlearn.domains import load_domain
+from coordlearn.paper import plotting
+from coordlearn.env.domains import load_domain
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from coordlearn.dynamics import EpisodeLog
-from coordlearn.metrics import mean_ci95, run_metrics
-from coordlearn.protocol import SUMMARY_COLUMNS, run_experiment, run_seeds
-from coordlearn.reporting import OUTPUT_FILES, paper_tables, write_results
+from coordlearn.env.dynamics import EpisodeLog
+from coordlearn.experiment.metrics import mean_ci95, run_metrics
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, run_experiment, run_seeds
+from coordlearn.experiment.reporting import OUTPUT_FILES, paper_tables, write_results
 
 
 def test_run_seeds_are_spawned_independently_and_reproducibly():
@@ -84,7 +84,7 @@ def test_summary_has_the_paper_columns_and_il_counts(tmp_path):
     for r in (1, 2):  # every step of a robot on the grid but its episode's last is one move
         steps = traj[on_grid[r]].groupby(["run", "episode"]).size() - 1
         assert moves[moves.robot == r]["count"].sum() == steps.clip(lower=0).sum()
-    hg = __import__("coordlearn.domains", fromlist=["load_domain"]).load_domain("HG")
+    hg = __import__("coordlearn.env.domains", fromlist=["load_domain"]).load_domain("HG")
     for row in moves.itertuples():  # each counted move is one the map allows
         assert row.to_cell in set(hg.moves[row.from_cell]) | {row.from_cell}
 
@@ -92,7 +92,7 @@ def test_summary_has_the_paper_columns_and_il_counts(tmp_path):
 def test_an_interrupted_write_leaves_no_partial_file(tmp_path, monkeypatch):
     import pandas as pd
 
-    from coordlearn import reporting
+    from coordlearn.experiment import reporting
 
     res = run_experiment("HG", "IL", runs=2, episodes=1100, seed=0, params=_short(), samples=0)
 

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from coordlearn.dynamics import DynamicsConfig
-from coordlearn.identify import best_dynamics, grid_candidates
-from coordlearn.readings import IDENTIFIED, LITERAL, LITERAL_DYNAMICS
+from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.experiment.identify import best_dynamics, grid_candidates
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL, LITERAL_DYNAMICS
+from coordlearn.paths import identification_dir
 
-STUDY = Path(__file__).resolve().parents[1] / "data" / "identification"
+STUDY = identification_dir()
 
 
 def test_literal_reading_takes_each_open_point_at_its_natural_value():
@@ -53,7 +54,7 @@ def test_the_study_scored_every_grid_candidate_at_the_full_protocol():
 
 
 def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
-    from coordlearn.identify import Candidate, Study
+    from coordlearn.experiment.identify import Candidate, Study
     from coordlearn.params import Parameters
 
     params = Parameters(runs=3, episodes=300, averaged_episodes=100)

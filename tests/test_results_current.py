@@ -14,9 +14,9 @@ import io
 import pandas as pd
 import pytest
 
-from coordlearn.compare import results_dir
-from coordlearn.protocol import run_experiment
-from coordlearn.reporting import summary_frame
+from coordlearn.paper.compare import results_dir
+from coordlearn.experiment.protocol import run_experiment
+from coordlearn.experiment.reporting import summary_frame
 
 CELLS = {
     "identified": (("HG", "TTG", "TR"), ("IL", "CL1", "CL2", "IDL", "JSAL")),

@@ -1,4 +1,4 @@
-"""The explicit stream of :mod:`coordlearn.rng` draws exactly what Numba's global one does."""
+"""The explicit stream of :mod:`coordlearn.env.rng` draws exactly what Numba's global one does."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from coordlearn import rng
+from coordlearn.env import rng
 
 # a draw plan: 0 = random(), n > 0 = randint(n); long enough to cross several twists
 PLAN = np.random.default_rng(0).choice(np.array([0, 0, 0, 1, 2, 3, 4, 5, 7, 16, 1000]),

@@ -17,10 +17,10 @@ from typing import Sequence
 
 from tqdm import tqdm
 
-from .approaches import APPROACH_NAMES, get_approach
-from .domains import DOMAIN_NAMES, MapError, load_domain
-from .params import Parameters
-from .readings import READINGS
+from coordlearn.learners import APPROACH_NAMES, get_approach
+from coordlearn.env.domains import DOMAIN_NAMES, MapError, load_domain
+from coordlearn.params import Parameters
+from coordlearn.experiment.readings import READINGS
 
 
 class UsageError(Exception):
@@ -96,9 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _run_cells(args: argparse.Namespace, domains: list[str], approaches: list[str],
                trajectory_domains: set[str] | None) -> int:
-    from .protocol import make_tasks, run_tasks, summarise, ExperimentResult
-    from .readings import get_reading
-    from .reporting import check_writable, write_results
+    from coordlearn.experiment.protocol import make_tasks, run_tasks, summarise, ExperimentResult
+    from coordlearn.experiment.readings import get_reading
+    from coordlearn.experiment.reporting import check_writable, write_results
 
     if args.jobs < 1:
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
@@ -128,7 +128,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         if args.command == "show":
-            from .readings import get_reading
+            from coordlearn.experiment.readings import get_reading
             name = _names([args.domain], DOMAIN_NAMES, "domain")[0]
             print(get_reading(args.reading).domain(name).describe())
             return 0
@@ -142,7 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             traj = set(_names(args.trajectory_domains, DOMAIN_NAMES, "domain")) if args.trajectory_domains else set()
             return _run_cells(args, domains, approaches, traj)
         if args.command == "identify":
-            from .identify import main as identify_main
+            from coordlearn.experiment.identify import main as identify_main
             return identify_main(args)
     except UsageError as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from .dynamics import EpisodeLog
+from coordlearn.env.dynamics import EpisodeLog
 
 
 @dataclass(frozen=True)

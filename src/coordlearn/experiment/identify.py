@@ -42,13 +42,13 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from .domains import DOMAIN_NAMES, load_domain
-from .dynamics import DynamicsConfig
-from .metrics import mean_ci95
-from .params import Parameters
-from .protocol import make_tasks, run_tasks
-from .readings import LITERAL, Reading
-from .reporting import check_writable, paper_tables, write_csv_atomic
+from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.experiment.metrics import mean_ci95
+from coordlearn.params import Parameters
+from coordlearn.experiment.protocol import make_tasks, run_tasks
+from coordlearn.experiment.readings import LITERAL, Reading
+from coordlearn.experiment.reporting import check_writable, paper_tables, write_csv_atomic
 
 BASELINES = ("IL", "JSAL")
 RECONSTRUCTED_CELLS = ("MIT", "PTG", "CIT", "SUNY")

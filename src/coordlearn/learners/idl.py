@@ -18,12 +18,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..domains import Domain
-from ..dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
+from coordlearn.env.domains import Domain
+from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
                         epsilon_greedy, record_step, row_max, start_episode, td_target)
-from .. import rng
-from ..params import check_choices
-from .base import Approach, Context, RunResult
+from coordlearn.env import rng
+from coordlearn.params import check_choices
+from coordlearn.learners.base import Approach, Context, RunResult
 
 DECAYS = ("gamma_pow_lambda", "gamma_times_lambda")
 NORMALISES = ("collision", "episode")

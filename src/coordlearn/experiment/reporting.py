@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .domains import load_domain
-from .protocol import SUMMARY_COLUMNS, ExperimentResult
+from coordlearn.env.domains import load_domain
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
+from coordlearn.paths import paper_tables_csv
 
-PAPER_TABLES = Path(__file__).resolve().parents[2] / "data" / "paper" / "reported_tables.csv"
 OUTPUT_FILES = ("summary.csv", "runs.csv", "curves.csv", "independent_degrees.csv",
                 "trajectories.csv", "transitions.csv")
 
@@ -178,5 +178,5 @@ def write_results(result: ExperimentResult, folder: str | Path,
 
 
 def paper_tables() -> pd.DataFrame:
-    """Tables II and III as transcribed in ``data/paper/reported_tables.csv``."""
-    return pd.read_csv(PAPER_TABLES)
+    """Tables II and III as transcribed in ``coordlearn/data/paper/reported_tables.csv``."""
+    return pd.read_csv(paper_tables_csv())

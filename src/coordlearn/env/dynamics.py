@@ -28,8 +28,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from . import rng
-from .params import check_choices
+from coordlearn.env import rng
+from coordlearn.params import check_choices
 
 COLLISION_UPDATES = ("terminal", "bootstrap_start", "bootstrap_next", "none")
 TIE_BREAKS = ("random", "first")

@@ -1,9 +1,9 @@
 """The nine two-robot grid domains of the paper (Fig. 2 and Fig. 4).
 
-A map file (``data/maps/*.txt``) is a header of ``key: value`` lines, a blank line and a
+A map file (``coordlearn/data/maps/*.txt``) is a header of ``key: value`` lines, a blank line and a
 drawing on a doubled lattice: cell (r, c) is the character at line 2r+1, column 2c+1 of the
 drawing, and the characters between cells are either open (a space) or a thin wall
-(``|`` between horizontal neighbours, ``-`` between vertical ones).  ``data/maps/README.md``
+(``|`` between horizontal neighbours, ``-`` between vertical ones).  ``coordlearn/data/maps/README.md``
 documents the format and where each map comes from.
 
 A :class:`Domain` is the static part of the Dec-MDP of Section III-A: the free cells
@@ -15,13 +15,14 @@ action ``a`` (``s`` itself when a wall is in the way).
 
 from __future__ import annotations
 
-import os
 from collections import deque
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from coordlearn.paths import maps_dir
 
 #: Canonical action order of the move table: North, East, South, West.
 ACTIONS: tuple[str, ...] = ("N", "E", "S", "W")
@@ -143,14 +144,6 @@ class Domain:
         if h.get("notes"):
             parts.append(f"notes: {h['notes']}")
         return "\n".join(parts)
-
-
-def maps_dir() -> Path:
-    """The folder of map files: ``$COORDLEARN_MAPS`` or the repository's ``data/maps``."""
-    env = os.environ.get("COORDLEARN_MAPS")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / "data" / "maps"
 
 
 def parse_map(text: str, path: str | Path = "<map>") -> Domain:

@@ -16,12 +16,12 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from .approaches import APPROACH_NAMES, get_approach
-from .domains import DOMAIN_NAMES, load_domain
-from .dynamics import STEP_METRICS
-from .metrics import learning_curve, mean_ci95, run_metrics
-from .params import Parameters
-from .readings import Reading, get_reading
+from coordlearn.learners import APPROACH_NAMES, get_approach
+from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.dynamics import STEP_METRICS
+from coordlearn.experiment.metrics import learning_curve, mean_ci95, run_metrics
+from coordlearn.params import Parameters
+from coordlearn.experiment.readings import Reading, get_reading
 
 SUMMARY_COLUMNS = ("domain", "approach", "states", "actions", "q_values", "reward",
                    "reward_ci95", "collision_fraction", "collision_ci95", "steps", "steps_ci95")

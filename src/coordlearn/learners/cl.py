@@ -101,12 +101,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from ..dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
+from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
                         epsilon_greedy, greedy, joint_bootstrap, record_step, row_max,
                         start_episode, td_target)
-from .. import rng
-from ..params import check_choices
-from .base import Approach, Context, RunResult
+from coordlearn.env import rng
+from coordlearn.params import check_choices
+from coordlearn.learners.base import Approach, Context, RunResult
 
 #: How the centres are read off the off-line collision counts (threshold delta).
 CENTRE_RULES = ("peak", "cover", "mass", "share_total", "share_max")

@@ -27,7 +27,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, FancyArrowPatch, Rectangle  # noqa: E402
 
-from .domains import ACTIONS, OFFSETS, Domain  # noqa: E402
+from coordlearn.env.domains import ACTIONS, OFFSETS, Domain  # noqa: E402
 
 #: Colours of robot 1 and robot 2 (colour-blind safe pair from the tab10 palette).
 ROBOT_COLORS = ("#1f77b4", "#d62728")
@@ -446,7 +446,7 @@ def plot_lemma_check(holds: pd.DataFrame, fails: pd.DataFrame, counterexample,
     (``holds``: assumption satisfied, ``fails``: violated) as the position of xi between
     min(mu, nu) and max(mu, nu) against w.
     """
-    from .lemma import check_instance, xi_of_weight
+    from coordlearn.paper.lemma import check_instance, xi_of_weight
 
     mu = counterexample.mu if mu is None else mu
     nu = counterexample.nu if nu is None else nu

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .domains import Domain, load_domain
-from .dynamics import DynamicsConfig
+from coordlearn.env.domains import Domain, load_domain
+from coordlearn.env.dynamics import DynamicsConfig
 
 #: How each open point is worded when a reading departs from the literal value.
 _WORDING = {

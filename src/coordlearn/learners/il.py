@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..dynamics import (NO_UPDATE, advance_pair, bootstrap, epsilon_greedy, record_pair,
+from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, bootstrap, epsilon_greedy, record_pair,
                         record_start, row_max, step_pair, td_target)
-from .. import traces
-from .base import Approach, Context, RunResult
+from coordlearn.learners import traces
+from coordlearn.learners.base import Approach, Context, RunResult
 
 
 # Compiled without Numba's reference counting (``_nrt=False``): the loop allocates nothing,

@@ -9,10 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair, record_pair,
+from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair, record_pair,
                         record_start, row_max, step_pair, td_target)
-from .. import rng, traces
-from .base import Approach, Context, RunResult
+from coordlearn.env import rng
+from coordlearn.learners import traces
+from coordlearn.learners.base import Approach, Context, RunResult
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ one by name.  CL appears twice, with scanning distance R_1 = 2 (CL1) and R_2 = 4
 
 from __future__ import annotations
 
-from .base import Approach, Context, RunResult
+from coordlearn.learners.base import Approach, Context, RunResult
 
 APPROACH_NAMES: tuple[str, ...] = ("IL", "CL1", "CL2", "IDL", "JSAL")
 
@@ -15,16 +15,16 @@ def get_approach(name: str) -> Approach:
     """The approach called ``name`` (case-insensitive): IL, CL1, CL2, IDL or JSAL."""
     key = name.strip().upper()
     if key == "IL":
-        from .il import IL
+        from coordlearn.learners.il import IL
         return IL()
     if key == "JSAL":
-        from .jsal import JSAL
+        from coordlearn.learners.jsal import JSAL
         return JSAL()
     if key in ("CL1", "CL2"):
-        from .cl import CL
+        from coordlearn.learners.cl import CL
         return CL(variant=int(key[-1]))
     if key == "IDL":
-        from .idl import IDL
+        from coordlearn.learners.idl import IDL
         return IDL()
     raise KeyError(f"unknown approach {name!r}; choose from {', '.join(APPROACH_NAMES)}")
 

@@ -1,7 +1,7 @@
 """Ours beside the paper's: Tables II and III side by side, and Section V's claims checked by code.
 
 The committed results live in ``data/results/<reading>/`` (written by ``coordlearn
-reproduce``); the paper's numbers in ``data/paper/reported_tables.csv``.  Every claim of
+reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.  Every claim of
 Section V is a small function from a summary table (and, for Fig. 7's claims, the
 independent degrees) to a verdict, so that the same criterion is applied to the paper's own
 table, where it can be, and to each of our readings.
@@ -17,16 +17,12 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .domains import LARGE_DOMAINS, SMALL_DOMAINS
-from .readings import get_reading
-from .reporting import paper_tables
+from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment.readings import get_reading
+from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paths import identification_dir, results_dir
 
-RESULTS = Path(__file__).resolve().parents[2] / "data" / "results"
 READING_NAMES = ("literal", "identified")
-
-
-def results_dir(reading: str) -> Path:
-    return RESULTS / reading
 
 
 def load_summary(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
@@ -367,7 +363,7 @@ def _why_jsal_size(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
 
 
 def _idl_joint_states(t: pd.DataFrame, d: str) -> float:
-    from .domains import load_domain
+    from coordlearn.env.domains import load_domain
     return _value(t, d, "IDL", "states") - load_domain(d).n_cells
 
 
@@ -494,19 +490,18 @@ def headline(summaries: dict[str, pd.DataFrame],
 
 # --------------------------------------------------------------------------- the identification study
 
-IDENTIFICATION = Path(__file__).resolve().parents[2] / "data" / "identification"
 Z_COLUMNS = ("z_reward", "z_collision_fraction", "z_steps")
 
 
 def load_identification(table: str, folder: str | Path | None = None) -> pd.DataFrame:
     """``readings``, ``rows``, ``cells`` or ``runs`` of the identification study."""
-    return pd.read_csv(Path(folder or IDENTIFICATION) / f"{table}.csv", keep_default_na=False,
+    return pd.read_csv(Path(folder or identification_dir()) / f"{table}.csv", keep_default_na=False,
                        na_values=[""])
 
 
 def candidate_of(readings: pd.DataFrame, dynamics) -> str:
     """The name of the study's candidate whose fields equal ``dynamics`` (a DynamicsConfig)."""
-    from .dynamics import DynamicsConfig
+    from coordlearn.env.dynamics import DynamicsConfig
     want = dynamics.as_dict()
     for _, row in readings.iterrows():
         values = {}

@@ -13,10 +13,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..domains import Domain
-from .. import rng
-from ..dynamics import DynamicsConfig, EpisodeLog, Kernel, kernel_args, ordered_moves
-from ..params import Parameters
+from coordlearn.env.domains import Domain
+from coordlearn.env import rng
+from coordlearn.env.dynamics import DynamicsConfig, EpisodeLog, Kernel, kernel_args, ordered_moves
+from coordlearn.params import Parameters
 
 
 @dataclass

@@ -22,10 +22,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 
-from . import plotting
-from .compare import READING_NAMES, load_degrees, results_dir
-from .domains import SMALL_DOMAINS
-from .readings import get_reading
+from coordlearn.paper import plotting
+from coordlearn.paper.compare import READING_NAMES, load_degrees, results_dir
+from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.experiment.readings import get_reading
 
 #: The approaches in the order of the paper's tables, and a colour for each.
 APPROACHES = ("IL", "CL1", "CL2", "IDL", "JSAL")
