@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
-from coordlearn.paper.compare import CLAIMS, conflict_cells, evaluate_claims, side_by_side
+from coordlearn.paper.compare import (CLAIMS, claim_counts, claims_report, conflict_cells,
+                                      evaluate_claims, get_claim, side_by_side)
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.reporting import paper_tables
 
@@ -12,7 +14,7 @@ from coordlearn.experiment.reporting import paper_tables
 def test_every_table_claim_holds_on_the_papers_own_numbers():
     table = evaluate_claims({}, {})
     table_claims = table[table["paper"] != "(figure, not public)"]
-    assert len(table_claims) == sum(c.check is not None for c in CLAIMS) >= 10
+    assert len(table_claims) == sum(not c.needs_degrees for c in CLAIMS) >= 10
     assert (table_claims["paper"] == "holds").all(), table_claims[["claim", "paper_numbers"]]
 
 
@@ -21,10 +23,18 @@ def test_a_claim_fails_when_the_numbers_contradict_it():
     paper.loc[(paper.domain == "CMU") & (paper.approach == "JSAL"), "reward"] = 17.5
     paper.loc[(paper.domain == "HG") & (paper.approach == "IDL"), "reward"] = -1.0
     table = evaluate_claims({"changed": paper}, {"changed": pd.DataFrame()}
-                            ).set_index("claim")
-    assert table.loc["JSAL degrades in CMU", "changed"] == "fails"
-    assert table.loc["IDL outperforms IL", "changed"] == "fails"
-    assert table.loc["IDL needs far fewer Q values than JSAL", "changed"] == "holds"
+                            ).set_index("claim")["changed"]
+    assert table[get_claim("jsal_degrades_cmu").text] == "fails"
+    assert table[get_claim("idl_beats_il").text] == "fails"
+    assert table[get_claim("idl_q_share").text] == "holds"
+
+
+def test_claims_have_unique_keys_and_are_found_by_key():
+    keys = [c.key for c in CLAIMS]
+    assert len(set(keys)) == len(keys) == len({c.text for c in CLAIMS})
+    assert all(get_claim(k).key == k for k in keys)
+    with pytest.raises(KeyError):
+        get_claim("IDL outperforms IL")  # claims are found by key, not by their prose
 
 
 def test_conflict_cells_of_hg_are_the_doorway_row():
@@ -43,18 +53,29 @@ def test_side_by_side_puts_paper_and_ours_in_one_row():
 
 
 def test_claims_report_explains_every_claim_under_every_reading():
-    from coordlearn.paper.compare import WHY, claim_counts, claims_report
-
-    assert set(WHY) == {c.text for c in CLAIMS}
     paper = paper_tables()
     table = claims_report({"ours": paper}, {"ours": pd.DataFrame()})
+    assert list(table["claim"]) == [c.text for c in CLAIMS]
     assert table["ours_why"].str.len().gt(0).all()
-    assert claim_counts(table, ("ours",))["ours"] == sum(c.check is not None for c in CLAIMS)
+    assert claim_counts(table, ("ours",))["ours"] == sum(not c.needs_degrees for c in CLAIMS)
     changed = paper.copy()
     changed.loc[(changed.domain == "MIT") & (changed.approach == "IDL"), "reward"] = 10.0
     why = claims_report({"x": changed}, {"x": pd.DataFrame()}).set_index("claim")
-    assert why.loc["IDL outperforms IL", "x"] == "fails"
-    assert "MIT" in why.loc["IDL outperforms IL", "x_why"]
+    idl_beats_il = get_claim("idl_beats_il").text
+    assert why.loc[idl_beats_il, "x"] == "fails"
+    assert "MIT" in why.loc[idl_beats_il, "x_why"]
+
+
+def test_the_committed_readings_are_judged_and_explained():
+    from coordlearn.paper.compare import load_degrees, load_summary
+
+    names = ("literal", "identified")
+    table = claims_report({n: load_summary(n) for n in names}, {n: load_degrees(n) for n in names})
+    assert list(table.columns) == ["claim", "where", "criterion", "paper", "paper_numbers",
+                                   "literal", "literal_numbers", "identified",
+                                   "identified_numbers", "literal_why", "identified_why"]
+    assert set(table[["literal", "identified"]].to_numpy().ravel()) <= {"holds", "fails"}
+    assert not table[["literal_why", "identified_why"]].isin(["", "no IDL degrees"]).any().any()
 
 
 def test_headline_has_the_papers_rewards():
@@ -65,20 +86,3 @@ def test_headline_has_the_papers_rewards():
     assert table.loc["HG", "IL paper"] == 0.16 and table.loc["CMU", "JSAL paper"] == -9.96
     assert (table["IDL paper"] == table["IDL ours"]).all()
 
-
-def test_identification_helpers():
-    from coordlearn.paper.compare import (candidate_of, load_identification, near_best, row_z,
-                                    unfit_rows)
-    from coordlearn.experiment.readings import IDENTIFIED, LITERAL
-
-    readings = load_identification("readings")
-    assert candidate_of(readings, LITERAL.dynamics) == "literal"
-    best = readings.sort_values("score")["candidate"].iloc[0]
-    assert candidate_of(readings, IDENTIFIED.dynamics) == best
-    near = near_best(readings, 0.0)
-    assert list(near["candidate"]) == [best]
-    rows = load_identification("rows")
-    z = row_z(rows, {"literal": "literal", "identified": best})
-    assert len(z) == 18 and {"literal reward", "identified steps"} <= set(z.columns)
-    unfit = unfit_rows(rows, threshold=2.0)
-    assert (unfit["best z"] > 2).all() and (unfit["candidates fitting"] == 0).all()

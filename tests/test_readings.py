@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import ast
-from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from coordlearn.env.dynamics import DynamicsConfig
-from coordlearn.experiment.identify import best_dynamics, grid_candidates
+from coordlearn.experiment.identify import (best_dynamics, candidate_of, grid_candidates,
+                                            load_identification, near_best, row_z, unfit_rows)
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL, LITERAL_DYNAMICS
 from coordlearn.paths import identification_dir
 
@@ -68,3 +69,34 @@ def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
     for cand, want in zip((first, second), expected):
         pd.testing.assert_frame_equal(resumed.score(cand, domains), want, check_exact=True)
     assert (tmp_path / "one" / "runs.csv").read_bytes() == (tmp_path / "resumed" / "runs.csv").read_bytes()
+
+
+def test_the_study_tables_are_read_back():
+    readings = load_identification("readings")
+    assert candidate_of(readings, LITERAL.dynamics) == "literal"
+    best = readings.sort_values("score")["candidate"].iloc[0]
+    assert candidate_of(readings, IDENTIFIED.dynamics) == best
+    near = near_best(readings, 0.0)
+    assert list(near["candidate"]) == [best]
+    rows = load_identification("rows")
+    z = row_z(rows, {"literal": "literal", "identified": best})
+    assert len(z) == 18 and {"literal reward", "identified steps"} <= set(z.columns)
+    unfit = unfit_rows(rows, threshold=2.0)
+    assert (unfit["best z"] > 2).all() and (unfit["candidates fitting"] == 0).all()
+
+
+def test_the_committed_rows_are_the_summaries_of_the_committed_runs():
+    # rows.csv holds each candidate's summary of its runs in runs.csv (summarise_frame)
+    from coordlearn.experiment.identify import CI, FLOORS
+    from coordlearn.experiment.metrics import summarise_frame
+
+    runs, rows = load_identification("runs"), load_identification("rows")
+    readings = load_identification("readings").set_index("candidate")
+    for cand in ("literal", "base"):
+        mine = runs[runs["candidate"] == cand]
+        ours = summarise_frame(mine, steps=f"steps_{readings.loc[cand, 'step_metric']}")
+        ours = ours.set_index(["domain", "approach"])
+        committed = rows[rows["candidate"] == cand].set_index(["domain", "approach"])
+        for col in (*FLOORS, *CI.values()):
+            assert ours.loc[committed.index, col].to_numpy() == pytest.approx(
+                committed[col].to_numpy(), rel=1e-5, nan_ok=True), (cand, col)

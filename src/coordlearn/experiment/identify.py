@@ -42,13 +42,14 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.domains import DOMAIN_NAMES
 from coordlearn.env.dynamics import DynamicsConfig
-from coordlearn.experiment.metrics import mean_ci95
+from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.params import Parameters
 from coordlearn.experiment.protocol import make_tasks, run_tasks
 from coordlearn.experiment.readings import LITERAL, Reading
 from coordlearn.experiment.reporting import check_writable, paper_tables, write_csv_atomic
+from coordlearn.paths import identification_dir
 
 BASELINES = ("IL", "JSAL")
 RECONSTRUCTED_CELLS = ("MIT", "PTG", "CIT", "SUNY")
@@ -133,18 +134,6 @@ def reading_score(scored: pd.DataFrame) -> tuple[float, int]:
     return float(z.mean()), int((z <= 2).sum())
 
 
-def _summaries(runs: pd.DataFrame, step_metric: str) -> pd.DataFrame:
-    rows = []
-    for (d, a), g in runs.groupby(["domain", "approach"], sort=False):
-        reward, reward_ci = mean_ci95(g["reward"].to_numpy())
-        coll, coll_ci = mean_ci95(g["collision_fraction"].to_numpy())
-        steps, steps_ci = mean_ci95(g[f"steps_{step_metric}"].to_numpy())
-        rows.append({"domain": d, "approach": a, "reward": reward, "reward_ci95": reward_ci,
-                     "collision_fraction": coll, "collision_ci95": coll_ci,
-                     "steps": steps, "steps_ci95": steps_ci})
-    return pd.DataFrame(rows)
-
-
 class Study:
     """Runs candidates at the full protocol, reusing runs already stored in ``runs.csv``."""
 
@@ -182,7 +171,8 @@ class Study:
         return mine
 
     def score(self, cand: Candidate, domains: tuple[str, ...] = DOMAIN_NAMES) -> pd.DataFrame:
-        summary = _summaries(self.evaluate(cand, domains), cand.dynamics.step_metric)
+        summary = summarise_frame(self.evaluate(cand, domains),
+                                  steps=f"steps_{cand.dynamics.step_metric}")
         paper = paper_tables()
         scored = score_rows(summary, paper[paper["domain"].isin(domains)])
         scored.insert(0, "candidate", cand.name)
@@ -302,6 +292,74 @@ def run_study(out: str | Path = "data/identification", *, runs: int = 25, episod
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
 
 
+# ----------------------------------------------------------------------- reading the study's tables
+
+#: The z columns of ``rows.csv``, one per scored column of Tables II and III.
+Z_COLUMNS = ("z_reward", "z_collision_fraction", "z_steps")
+
+
+def load_identification(table: str, folder: str | Path | None = None) -> pd.DataFrame:
+    """``readings``, ``rows``, ``cells`` or ``runs`` of the identification study (by default
+    the committed one)."""
+    return pd.read_csv(Path(folder or identification_dir()) / f"{table}.csv",
+                       keep_default_na=False, na_values=[""])
+
+
+def candidate_of(readings: pd.DataFrame, dynamics: DynamicsConfig) -> str:
+    """The name of the study's candidate whose fields equal ``dynamics``."""
+    want = dynamics.as_dict()
+    for _, row in readings.iterrows():
+        values = {}
+        for f in DynamicsConfig.__dataclass_fields__:
+            v, ref = row[f], want[f]
+            if isinstance(ref, bool):
+                v = v if isinstance(v, (bool, np.bool_)) else str(v) == "True"
+            elif isinstance(ref, int):
+                v = int(v)
+            elif isinstance(ref, float):
+                v = float(v)
+            else:
+                v = str(v)
+            values[f] = v
+        if values == want:
+            return str(row["candidate"])
+    raise KeyError("no candidate of the study has these dynamics")
+
+
+def near_best(readings: pd.DataFrame, margin: float) -> pd.DataFrame:
+    """The candidates whose score is within ``margin`` of the best, best first."""
+    ranked = readings.sort_values("score")
+    best = float(ranked["score"].iloc[0])
+    return ranked[ranked["score"] <= best + margin]
+
+
+def row_z(rows: pd.DataFrame, candidates: dict[str, str]) -> pd.DataFrame:
+    """Per IL/JSAL row: the z of each column under each named candidate (label -> candidate)."""
+    out = None
+    for label, cand in candidates.items():
+        part = rows[rows["candidate"] == cand][["domain", "approach", *Z_COLUMNS]]
+        part = part.rename(columns={c: f"{label} {c[2:].replace('_fraction', '')}"
+                                    for c in Z_COLUMNS})
+        out = part if out is None else out.merge(part, on=["domain", "approach"])
+    return out.reset_index(drop=True)
+
+
+def unfit_rows(rows: pd.DataFrame, threshold: float = 2.0) -> pd.DataFrame:
+    """Per row and column: the best z over all candidates, the candidate reaching it and how
+    many candidates fit (z <= 2); only the cells whose best z stays above ``threshold``."""
+    long = rows.melt(id_vars=["candidate", "domain", "approach"], value_vars=list(Z_COLUMNS),
+                     var_name="column", value_name="z")
+    out = []
+    for (d, a, c), g in long.groupby(["domain", "approach", "column"], sort=False):
+        i = g["z"].idxmin()
+        out.append({"domain": d, "approach": a, "column": c[2:].replace("_fraction", ""),
+                    "best z": float(g.loc[i, "z"]), "best candidate": g.loc[i, "candidate"],
+                    "candidates fitting": int((g["z"] <= 2).sum())})
+    table = pd.DataFrame(out)
+    return (table[table["best z"] > threshold].sort_values("best z", ascending=False)
+            .reset_index(drop=True))
+
+
 def main(args) -> int:
     """``coordlearn identify``: run the study and print the readings, best first."""
     table = run_study(args.out, runs=args.runs, episodes=args.episodes, seed=args.seed,
@@ -313,5 +371,6 @@ def main(args) -> int:
     return 0
 
 
-__all__ = ["BASE", "Candidate", "grid_candidates", "reading_score", "run_study", "score_rows",
-           "second_round"]
+__all__ = ["BASE", "Candidate", "Z_COLUMNS", "candidate_of", "grid_candidates",
+           "load_identification", "near_best", "reading_score", "row_z", "run_study",
+           "score_rows", "second_round", "unfit_rows"]

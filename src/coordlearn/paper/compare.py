@@ -1,10 +1,12 @@
 """Ours beside the paper's: Tables II and III side by side, and Section V's claims checked by code.
 
 The committed results live in ``data/results/<reading>/`` (written by ``coordlearn
-reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.  Every claim of
-Section V is a small function from a summary table (and, for Fig. 7's claims, the
-independent degrees) to a verdict, so that the same criterion is applied to the paper's own
-table, where it can be, and to each of our readings.
+reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
+Every claim of Section V is one :class:`Claim` of :data:`CLAIMS`: its text, where the paper
+makes it, its criterion, a check from the :class:`Evidence` of a summary table (and, for
+Fig. 7's claims, the independent degrees) to a verdict, and an explanation of that verdict.
+The same criterion is applied to the paper's own table, where it can be, and to each of our
+readings.  The identification study's tables are read by :mod:`coordlearn.experiment.identify`.
 """
 
 from __future__ import annotations
@@ -17,10 +19,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment.readings import get_reading
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paths import identification_dir, results_dir
+from coordlearn.paths import results_dir
 
 READING_NAMES = ("literal", "identified")
 
@@ -93,18 +95,39 @@ def conflict_cells(domain_name: str, reading: str = "identified") -> np.ndarray:
     return np.flatnonzero(on[0] & on[1])
 
 
+@dataclass(frozen=True, eq=False)
+class Evidence:
+    """What a claim is judged on: a summary table shaped like Tables II and III, the learnt
+    independent degrees (an empty frame where there are none) and the name of the reading
+    both come from (``paper`` for the paper's own tables)."""
+
+    table: pd.DataFrame
+    degrees: pd.DataFrame
+    reading: str
+
+
 @dataclass(frozen=True)
 class Claim:
-    """One statement of Section V and the criterion that checks it."""
+    """One statement of Section V: where it is made, the criterion that checks it, the check
+    itself (a verdict and the numbers behind it) and a short explanation of the verdict,
+    computed from the same evidence."""
 
+    key: str
     text: str
     where: str
     criterion: str
-    check: Callable[[pd.DataFrame], tuple[bool, str]] | None = None
-    check_degrees: Callable[[pd.DataFrame, str], tuple[bool, str]] | None = None
+    check: Callable[[Evidence], tuple[bool, str]]
+    explain: Callable[[Evidence], str]
+    #: The claim rests on the independent degrees of Fig. 7, which the paper does not
+    #: publish: it can be checked on our readings only.
+    needs_degrees: bool = False
 
 
-def _idl_beats_il(t: pd.DataFrame) -> tuple[bool, str]:
+# ..................................................................... the checks
+
+
+def _idl_beats_il(e: Evidence) -> tuple[bool, str]:
+    t = e.table
     doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY"]
     parts, ok = [], True
     for d in doms:
@@ -114,12 +137,16 @@ def _idl_beats_il(t: pd.DataFrame) -> tuple[bool, str]:
     return bool(ok), "; ".join(parts)
 
 
-def _idl_near_jsal(t: pd.DataFrame) -> tuple[bool, str]:
-    gaps = {d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward") for d in SMALL_DOMAINS}
-    return all(abs(g) <= 1.0 for g in gaps.values()), "; ".join(f"{d} gap {g:+.2f}" for d, g in gaps.items())
+def _idl_near_jsal(e: Evidence) -> tuple[bool, str]:
+    t = e.table
+    gaps = {d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward")
+            for d in SMALL_DOMAINS}
+    return (all(abs(g) <= 1.0 for g in gaps.values()),
+            "; ".join(f"{d} gap {g:+.2f}" for d, g in gaps.items()))
 
 
-def _idl_beats_cl(t: pd.DataFrame) -> tuple[bool, str]:
+def _idl_beats_cl(e: Evidence) -> tuple[bool, str]:
+    t = e.table
     parts, ok = [], True
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "reward")
@@ -129,7 +156,8 @@ def _idl_beats_cl(t: pd.DataFrame) -> tuple[bool, str]:
     return bool(ok), "; ".join(parts)
 
 
-def _idl_fewer_collisions(t: pd.DataFrame) -> tuple[bool, str]:
+def _idl_fewer_collisions(e: Evidence) -> tuple[bool, str]:
+    t = e.table
     parts, ok = [], True
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "collision_fraction")
@@ -139,26 +167,33 @@ def _idl_fewer_collisions(t: pd.DataFrame) -> tuple[bool, str]:
     return bool(ok), "; ".join(parts)
 
 
-def _jsal_cmu(t: pd.DataFrame) -> tuple[bool, str]:
-    a, b = _value(t, "CMU", "JSAL", "reward"), _value(t, "CMU", "IL", "reward")
+def _jsal_cmu(e: Evidence) -> tuple[bool, str]:
+    a, b = _value(e.table, "CMU", "JSAL", "reward"), _value(e.table, "CMU", "IL", "reward")
     return a < b - 5.0, f"JSAL {a:.2f} vs IL {b:.2f}"
 
 
-def _jsal_size(t: pd.DataFrame) -> tuple[bool, str]:
+def _jsal_size(e: Evidence) -> tuple[bool, str]:
     doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [_value(t, d, "JSAL", "q_values") for d in doms]
-    reward = [_value(t, d, "JSAL", "reward") for d in doms]
+    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
+    reward = [_value(e.table, d, "JSAL", "reward") for d in doms]
     rho = stats.spearmanr(size, reward).statistic
     return bool(rho < 0), f"Spearman rho(Q values, reward) = {rho:+.2f} over the nine maps"
 
 
-def _idl_q_share(t: pd.DataFrame) -> tuple[bool, str]:
-    doms = SMALL_DOMAINS + LARGE_DOMAINS
-    share = {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in doms}
-    return all(s < 0.05 for s in share.values()), f"largest share {max(share.values()):.1%} ({max(share, key=share.get)})"
+def _q_share(t: pd.DataFrame) -> dict[str, float]:
+    """Per map: IDL's Q values as a share of JSAL's."""
+    return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values")
+            for d in SMALL_DOMAINS + LARGE_DOMAINS}
 
 
-def _idl_q_below_cl(t: pd.DataFrame) -> tuple[bool, str]:
+def _idl_q_share(e: Evidence) -> tuple[bool, str]:
+    share = _q_share(e.table)
+    return (all(s < 0.05 for s in share.values()),
+            f"largest share {max(share.values()):.1%} ({max(share, key=share.get)})")
+
+
+def _idl_q_below_cl(e: Evidence) -> tuple[bool, str]:
+    t = e.table
     parts, ok = [], True
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "q_values")
@@ -168,32 +203,33 @@ def _idl_q_below_cl(t: pd.DataFrame) -> tuple[bool, str]:
     return bool(ok), "; ".join(parts)
 
 
-def _step_order(t: pd.DataFrame) -> tuple[bool, str]:
+def _step_order(e: Evidence) -> tuple[bool, str]:
     parts, ok = [], True
     for d in SMALL_DOMAINS:
-        il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
+        il, idl, js = (_value(e.table, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
         ok &= il < idl < js
         parts.append(f"{d} {il:.1f} < {idl:.1f} < {js:.1f}")
     return bool(ok), "; ".join(parts)
 
 
-def _jsal_unstable(t: pd.DataFrame) -> tuple[bool, str]:
+def _jsal_unstable(e: Evidence) -> tuple[bool, str]:
     parts, ok = [], True
     for d in SMALL_DOMAINS:
-        cis = {a: _value(t, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+        cis = {a: _value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
         top = max(cis, key=lambda a: -np.inf if not np.isfinite(cis[a]) else cis[a])
         ok &= top == "JSAL"
         parts.append(f"{d} widest: {top} ({cis[top]:.2f})")
     return bool(ok), "; ".join(parts)
 
 
-def _il_good_large(t: pd.DataFrame) -> tuple[bool, str]:
+def _il_good_large(e: Evidence) -> tuple[bool, str]:
     doms = ("MIT", "CIT", "SUNY", "CMU")
-    r = {d: _value(t, d, "IL", "reward") for d in doms}
+    r = {d: _value(e.table, d, "IL", "reward") for d in doms}
     return all(v > 15 for v in r.values()), "; ".join(f"{d} {v:.2f}" for d, v in r.items())
 
 
-def _dependence_at_conflicts(xi: pd.DataFrame, reading: str) -> tuple[bool, str]:
+def _dependence_at_conflicts(e: Evidence) -> tuple[bool, str]:
+    xi = e.degrees
     if xi.empty:
         return False, "no IDL degrees"
     parts, ok = [], True
@@ -202,14 +238,15 @@ def _dependence_at_conflicts(xi: pd.DataFrame, reading: str) -> tuple[bool, str]
         if g.empty:
             return False, "no IDL degrees"
         dep = 1.0 - g.set_index("cell")["independent_degree"]
-        cells = conflict_cells(d, reading)
+        cells = conflict_cells(d, e.reading)
         inside, outside = dep.loc[cells].mean(), dep.drop(index=cells).mean()
         ok &= inside > outside
         parts.append(f"{d} {inside:.2f} vs {outside:.2f}")
     return bool(ok), "; ".join(parts)
 
 
-def _dependence_lower_tr(xi: pd.DataFrame, reading: str) -> tuple[bool, str]:
+def _dependence_lower_tr(e: Evidence) -> tuple[bool, str]:
+    xi = e.degrees
     if xi.empty:
         return False, "no IDL degrees"
     m = {}
@@ -221,59 +258,7 @@ def _dependence_lower_tr(xi: pd.DataFrame, reading: str) -> tuple[bool, str]:
     return m["TR"] < min(m["HG"], m["TTG"]), "; ".join(f"{d} {v:.3f}" for d, v in m.items())
 
 
-CLAIMS: tuple[Claim, ...] = (
-    Claim("IDL outperforms IL", "V-B, summary", "IDL reward > IL reward on every map but SUNY", _idl_beats_il),
-    Claim("IDL comes near JSAL in the small domains", "V-B, Table II",
-          "|JSAL - IDL| reward <= 1 on HG, TTG, TR", _idl_near_jsal),
-    Claim("IDL performs better than CL", "V-B, Table II", "IDL reward > max(CL1, CL2) on HG, TTG, TR", _idl_beats_cl),
-    Claim("IDL collides less than CL and IL", "V-B, Table II",
-          "IDL collision <= min(IL, CL1, CL2) on HG, TTG, TR", _idl_fewer_collisions),
-    Claim("JSAL degrades in CMU", "V-B, Table III, Fig. 5(d)", "CMU: JSAL reward < IL reward - 5", _jsal_cmu),
-    Claim("JSAL's performance decreases as the state-action space grows", "V-B, Table III",
-          "Spearman correlation of JSAL's Q values and reward over the nine maps < 0", _jsal_size),
-    Claim("IDL needs far fewer Q values than JSAL", "V-B, Tables II and III",
-          "IDL Q values < 5% of JSAL's on every map", _idl_q_share),
-    Claim("IDL needs fewer Q values than CL", "V-B, Table II", "IDL Q values < min(CL1, CL2) on HG, TTG, TR", _idl_q_below_cl),
-    Claim("IL takes the shortest paths, JSAL the longest detours, IDL in between", "V-B, Table II",
-          "Step: IL < IDL < JSAL on HG, TTG, TR", _step_order),
-    Claim("JSAL is the most unstable approach", "V-B, Table II",
-          "JSAL has the widest Step interval on HG, TTG, TR", _jsal_unstable),
-    Claim("IL already does well in MIT, CIT, SUNY and CMU", "V-B, Table III", "IL reward > 15 on those maps", _il_good_large),
-    Claim("Dependence (1 - xi) is highest near doorways", "V-B, Fig. 7",
-          "robot 1's mean 1 - xi on the cells both robots' shortest paths share > elsewhere, HG, TTG, TR",
-          check_degrees=_dependence_at_conflicts),
-    Claim("Dependence is lower in TR than in HG and TTG", "V-B, Fig. 7",
-          "robot 1's mean 1 - xi over the map: TR < HG and TR < TTG", check_degrees=_dependence_lower_tr),
-)
-
-
-def evaluate_claims(summaries: dict[str, pd.DataFrame],
-                    degrees: dict[str, pd.DataFrame]) -> pd.DataFrame:
-    """One row per claim: the criterion, its verdict on the paper's table (where the paper's
-    evidence is a table) and on each of our readings, with the numbers behind each verdict."""
-    paper = paper_tables()
-    rows = []
-    for claim in CLAIMS:
-        row = {"claim": claim.text, "where": claim.where, "criterion": claim.criterion}
-        if claim.check is not None:
-            ok, why = claim.check(paper)
-            row["paper"] = "holds" if ok else "fails"
-            row["paper_numbers"] = why
-        else:
-            row["paper"] = "(figure, not public)"
-            row["paper_numbers"] = ""
-        for name in summaries:
-            if claim.check is not None:
-                ok, why = claim.check(summaries[name])
-            else:
-                ok, why = claim.check_degrees(degrees[name], name)
-            row[name] = "holds" if ok else "fails"
-            row[f"{name}_numbers"] = why
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-# --------------------------------------------------------------------------- why a claim fares as it does
+# ..................................................................... why a claim fares as it does
 
 #: Reward of an episode ~ 20 (1 - c) - 10 c = 20 - 30 c (reproduction notes, section 1): every
 #: collision costs the +20 of arriving and brings the -10 of colliding.
@@ -294,7 +279,8 @@ def _cause(t: pd.DataFrame, d: str, worse: str, better: str) -> str:
     return f"{d}: not collisions ({cw:.3f} vs {cb:.3f}) but fewer arrivals"
 
 
-def _why_idl_beats_il(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_beats_il(e: Evidence) -> str:
+    t = e.table
     doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY"]
     bad = [d for d in doms if not _value(t, d, "IDL", "reward") > _value(t, d, "IL", "reward")]
     if not bad:
@@ -304,7 +290,8 @@ def _why_idl_beats_il(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
             + "; ".join(_cause(t, d, "IDL", "IL") for d in bad))
 
 
-def _why_idl_near_jsal(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_near_jsal(e: Evidence) -> str:
+    t = e.table
     parts = []
     for d in SMALL_DOMAINS:
         gap = _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward")
@@ -312,14 +299,16 @@ def _why_idl_near_jsal(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
         if abs(gap) <= 1.0:
             parts.append(f"{d}: within 1 ({gap:+.2f})")
         elif COLLISION_COST * dc >= 0.7 * gap:
-            parts.append(f"{d}: gap {gap:+.2f}, of which extra collisions {COLLISION_COST * dc:+.2f}")
+            parts.append(f"{d}: gap {gap:+.2f}, of which extra collisions "
+                         f"{COLLISION_COST * dc:+.2f}")
         else:
             parts.append(f"{d}: gap {gap:+.2f}, extra collisions only {COLLISION_COST * dc:+.2f}: "
                          f"IDL's robots arrive less often")
     return "; ".join(parts)
 
 
-def _why_idl_beats_cl(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_beats_cl(e: Evidence) -> str:
+    t = e.table
     parts = []
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "reward")
@@ -329,7 +318,8 @@ def _why_idl_beats_cl(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
     return _fmt_list(parts, "IDL ahead of both CL rows on HG, TTG and TR")
 
 
-def _why_idl_fewer_collisions(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_fewer_collisions(e: Evidence) -> str:
+    t = e.table
     parts = []
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "collision_fraction")
@@ -340,46 +330,53 @@ def _why_idl_fewer_collisions(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -
     return _fmt_list(parts, "IDL collides least of IL, CL1, CL2 on HG, TTG and TR")
 
 
-def _why_jsal_cmu(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_jsal_cmu(e: Evidence) -> str:
+    t = e.table
     q = _value(t, "CMU", "JSAL", "q_values")
     js, il = _value(t, "CMU", "JSAL", "reward"), _value(t, "CMU", "IL", "reward")
     if js < il - 5.0:
         return (f"{q:,.0f} joint Q values are not learnt in 10,000 episodes: JSAL's Step "
-                f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's {_value(t, 'CMU', 'IL', 'steps'):.1f}")
+                f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
+                f"{_value(t, 'CMU', 'IL', 'steps'):.1f}")
     if il < 10.0:
-        return f"JSAL learns CMU ({js:.2f}) and it is IL that fails ({il:.2f}: robots that seldom arrive)"
+        return (f"JSAL learns CMU ({js:.2f}) and it is IL that fails ({il:.2f}: robots that "
+                f"seldom arrive)")
     return f"JSAL learns CMU within 10,000 episodes ({js:.2f})"
 
 
-def _why_jsal_size(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
-    doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "CMU"]
-    rho = stats.spearmanr([_value(t, d, "JSAL", "q_values") for d in doms],
-                          [_value(t, d, "JSAL", "reward") for d in doms]).statistic
-    full = stats.spearmanr([_value(t, d, "JSAL", "q_values") for d in SMALL_DOMAINS + LARGE_DOMAINS],
-                           [_value(t, d, "JSAL", "reward") for d in SMALL_DOMAINS + LARGE_DOMAINS]).statistic
-    if abs(rho) < 0.5 * abs(full):
-        return f"without CMU, rho = {rho:+.2f}: the trend rests mostly on the largest map"
-    return f"without CMU, rho = {rho:+.2f}: the trend does not rest on CMU alone"
+def _why_jsal_size(e: Evidence) -> str:
+    t = e.table
+
+    def rho(doms: list[str]) -> float:
+        return stats.spearmanr([_value(t, d, "JSAL", "q_values") for d in doms],
+                               [_value(t, d, "JSAL", "reward") for d in doms]).statistic
+
+    without = rho([d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "CMU"])
+    if abs(without) < 0.5 * abs(rho(list(SMALL_DOMAINS + LARGE_DOMAINS))):
+        return f"without CMU, rho = {without:+.2f}: the trend rests mostly on the largest map"
+    return f"without CMU, rho = {without:+.2f}: the trend does not rest on CMU alone"
 
 
 def _idl_joint_states(t: pd.DataFrame, d: str) -> float:
-    from coordlearn.env.domains import load_domain
     return _value(t, d, "IDL", "states") - load_domain(d).n_cells
 
 
-def _why_idl_q_share(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_q_share(e: Evidence) -> str:
+    t = e.table
     doms = SMALL_DOMAINS + LARGE_DOMAINS
-    share = {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in doms}
+    share = _q_share(t)
     bad = [d for d in doms if share[d] >= 0.05]
     if not bad:
-        return f"IDL's share of JSAL's Q values stays below 5% on all nine maps"
+        return "IDL's share of JSAL's Q values stays below 5% on all nine maps"
     paper = paper_tables()
     added = [_value(paper, d, "IDL", "states") - _value(paper, d, "IL", "states") for d in doms]
-    return ("; ".join(f"{d}: {share[d]:.1%}, IDL holds {_idl_joint_states(t, d):.1f} joint states per robot"
-                      for d in bad) + f" (the paper: {min(added):.2f} to {max(added):.2f})")
+    return ("; ".join(f"{d}: {share[d]:.1%}, IDL holds {_idl_joint_states(t, d):.1f} joint "
+                      f"states per robot" for d in bad)
+            + f" (the paper: {min(added):.2f} to {max(added):.2f})")
 
 
-def _why_idl_q_below_cl(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_idl_q_below_cl(e: Evidence) -> str:
+    t = e.table
     parts = []
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "q_values")
@@ -391,7 +388,8 @@ def _why_idl_q_below_cl(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
     return "IDL adds a Q_c row at every first perception: " + "; ".join(parts)
 
 
-def _why_step_order(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_step_order(e: Evidence) -> str:
+    t = e.table
     parts = []
     paper = paper_tables()
     for d in SMALL_DOMAINS:
@@ -400,19 +398,21 @@ def _why_step_order(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
             parts.append(f"{d}: IL's {il:.1f} > IDL's {idl:.1f}")
         if not idl < js:
             parts.append(f"{d}: JSAL's {js:.1f} < IDL's {idl:.1f}")
-    js_ratio = [_value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS]
+    js_ratio = [_value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps")
+                for d in SMALL_DOMAINS]
     tail = f"our JSAL's Step is {min(js_ratio):.0%} to {max(js_ratio):.0%} of the paper's"
-    return (_fmt_list(parts, "the order holds on HG, TTG and TR") + "; " + tail)
+    return _fmt_list(parts, "the order holds on HG, TTG and TR") + "; " + tail
 
 
-def _why_jsal_unstable(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_jsal_unstable(e: Evidence) -> str:
     paper = paper_tables()
-    parts = [f"{d}: JSAL's Step interval {_value(t, d, 'JSAL', 'steps_ci95'):.2f} "
+    parts = [f"{d}: JSAL's Step interval {_value(e.table, d, 'JSAL', 'steps_ci95'):.2f} "
              f"(paper {_value(paper, d, 'JSAL', 'steps_ci95'):.2f})" for d in SMALL_DOMAINS]
     return "our JSAL runs agree with one another: " + "; ".join(parts)
 
 
-def _why_il_good_large(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
+def _why_il_good_large(e: Evidence) -> str:
+    t = e.table
     doms = ("MIT", "CIT", "SUNY", "CMU")
     bad = [d for d in doms if not _value(t, d, "IL", "reward") > 15]
     if not bad:
@@ -422,7 +422,8 @@ def _why_il_good_large(t: pd.DataFrame, xi: pd.DataFrame, reading: str) -> str:
                      f"that seldom reach their goals" for d in bad)
 
 
-def _why_degrees(xi: pd.DataFrame, reading: str, conflict: bool) -> str:
+def _why_degrees(e: Evidence, conflict: bool) -> str:
+    xi = e.degrees
     if xi.empty:
         return "no IDL degrees"
     parts = []
@@ -430,7 +431,7 @@ def _why_degrees(xi: pd.DataFrame, reading: str, conflict: bool) -> str:
         g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
         dep = 1.0 - g.set_index("cell")["independent_degree"]
         if conflict:
-            cells = conflict_cells(d, reading)
+            cells = conflict_cells(d, e.reading)
             parts.append(f"{d}: {len(cells)} shared cells, peak {dep.max():.2f} "
                          f"{'on' if dep.idxmax() in set(cells) else 'off'} them")
         else:
@@ -438,23 +439,90 @@ def _why_degrees(xi: pd.DataFrame, reading: str, conflict: bool) -> str:
     return "; ".join(parts)
 
 
-WHY: dict[str, Callable[[pd.DataFrame, pd.DataFrame, str], str]] = {
-    "IDL outperforms IL": _why_idl_beats_il,
-    "IDL comes near JSAL in the small domains": _why_idl_near_jsal,
-    "IDL performs better than CL": _why_idl_beats_cl,
-    "IDL collides less than CL and IL": _why_idl_fewer_collisions,
-    "JSAL degrades in CMU": _why_jsal_cmu,
-    "JSAL's performance decreases as the state-action space grows": _why_jsal_size,
-    "IDL needs far fewer Q values than JSAL": _why_idl_q_share,
-    "IDL needs fewer Q values than CL": _why_idl_q_below_cl,
-    "IL takes the shortest paths, JSAL the longest detours, IDL in between": _why_step_order,
-    "JSAL is the most unstable approach": _why_jsal_unstable,
-    "IL already does well in MIT, CIT, SUNY and CMU": _why_il_good_large,
-    "Dependence (1 - xi) is highest near doorways":
-        lambda t, xi, r: _why_degrees(xi, r, conflict=True),
-    "Dependence is lower in TR than in HG and TTG":
-        lambda t, xi, r: _why_degrees(xi, r, conflict=False),
-}
+def _why_dependence_at_conflicts(e: Evidence) -> str:
+    return _why_degrees(e, conflict=True)
+
+
+def _why_dependence_lower_tr(e: Evidence) -> str:
+    return _why_degrees(e, conflict=False)
+
+
+# ..................................................................... the claims
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("idl_beats_il", "IDL outperforms IL", "V-B, summary",
+          "IDL reward > IL reward on every map but SUNY", _idl_beats_il, _why_idl_beats_il),
+    Claim("idl_near_jsal", "IDL comes near JSAL in the small domains", "V-B, Table II",
+          "|JSAL - IDL| reward <= 1 on HG, TTG, TR", _idl_near_jsal, _why_idl_near_jsal),
+    Claim("idl_beats_cl", "IDL performs better than CL", "V-B, Table II",
+          "IDL reward > max(CL1, CL2) on HG, TTG, TR", _idl_beats_cl, _why_idl_beats_cl),
+    Claim("idl_fewer_collisions", "IDL collides less than CL and IL", "V-B, Table II",
+          "IDL collision <= min(IL, CL1, CL2) on HG, TTG, TR", _idl_fewer_collisions,
+          _why_idl_fewer_collisions),
+    Claim("jsal_degrades_cmu", "JSAL degrades in CMU", "V-B, Table III, Fig. 5(d)",
+          "CMU: JSAL reward < IL reward - 5", _jsal_cmu, _why_jsal_cmu),
+    Claim("jsal_worse_when_larger", "JSAL's performance decreases as the state-action space grows",
+          "V-B, Table III",
+          "Spearman correlation of JSAL's Q values and reward over the nine maps < 0",
+          _jsal_size, _why_jsal_size),
+    Claim("idl_q_share", "IDL needs far fewer Q values than JSAL", "V-B, Tables II and III",
+          "IDL Q values < 5% of JSAL's on every map", _idl_q_share, _why_idl_q_share),
+    Claim("idl_q_below_cl", "IDL needs fewer Q values than CL", "V-B, Table II",
+          "IDL Q values < min(CL1, CL2) on HG, TTG, TR", _idl_q_below_cl, _why_idl_q_below_cl),
+    Claim("step_order", "IL takes the shortest paths, JSAL the longest detours, IDL in between",
+          "V-B, Table II", "Step: IL < IDL < JSAL on HG, TTG, TR", _step_order, _why_step_order),
+    Claim("jsal_unstable", "JSAL is the most unstable approach", "V-B, Table II",
+          "JSAL has the widest Step interval on HG, TTG, TR", _jsal_unstable, _why_jsal_unstable),
+    Claim("il_good_large", "IL already does well in MIT, CIT, SUNY and CMU", "V-B, Table III",
+          "IL reward > 15 on those maps", _il_good_large, _why_il_good_large),
+    Claim("dependence_at_doorways", "Dependence (1 - xi) is highest near doorways", "V-B, Fig. 7",
+          "robot 1's mean 1 - xi on the cells both robots' shortest paths share > elsewhere, "
+          "HG, TTG, TR", _dependence_at_conflicts, _why_dependence_at_conflicts,
+          needs_degrees=True),
+    Claim("dependence_lower_tr", "Dependence is lower in TR than in HG and TTG", "V-B, Fig. 7",
+          "robot 1's mean 1 - xi over the map: TR < HG and TR < TTG", _dependence_lower_tr,
+          _why_dependence_lower_tr, needs_degrees=True),
+)
+
+
+def get_claim(key: str) -> Claim:
+    """The claim of :data:`CLAIMS` with this ``key``."""
+    for claim in CLAIMS:
+        if claim.key == key:
+            return claim
+    raise KeyError(f"no claim {key!r}; the claims are {', '.join(c.key for c in CLAIMS)}")
+
+
+def _evidence(summaries: dict[str, pd.DataFrame], degrees: dict[str, pd.DataFrame],
+              name: str) -> Evidence:
+    return Evidence(summaries[name], degrees.get(name, pd.DataFrame()), name)
+
+
+def evaluate_claims(summaries: dict[str, pd.DataFrame],
+                    degrees: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """One row per claim: the criterion, its verdict on the paper's table (where the paper's
+    evidence is a table) and on each of our readings, with the numbers behind each verdict.
+
+    ``summaries`` and ``degrees`` map a reading's name to its ``summary.csv`` and
+    ``independent_degrees.csv`` tables; a reading without degrees fails Fig. 7's claims.
+    """
+    paper = Evidence(paper_tables(), pd.DataFrame(), "paper")
+    rows = []
+    for claim in CLAIMS:
+        row = {"claim": claim.text, "where": claim.where, "criterion": claim.criterion}
+        if claim.needs_degrees:
+            row["paper"] = "(figure, not public)"
+            row["paper_numbers"] = ""
+        else:
+            ok, why = claim.check(paper)
+            row["paper"] = "holds" if ok else "fails"
+            row["paper_numbers"] = why
+        for name in summaries:
+            ok, why = claim.check(_evidence(summaries, degrees, name))
+            row[name] = "holds" if ok else "fails"
+            row[f"{name}_numbers"] = why
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def claims_report(summaries: dict[str, pd.DataFrame],
@@ -463,8 +531,8 @@ def claims_report(summaries: dict[str, pd.DataFrame],
     explanation, computed from the same numbers, of why the claim holds or fails there."""
     table = evaluate_claims(summaries, degrees)
     for name in summaries:
-        table[f"{name}_why"] = [WHY[c.text](summaries[name], degrees.get(name, pd.DataFrame()), name)
-                                for c in CLAIMS]
+        evidence = _evidence(summaries, degrees, name)
+        table[f"{name}_why"] = [c.explain(evidence) for c in CLAIMS]
     return table
 
 
@@ -486,68 +554,3 @@ def headline(summaries: dict[str, pd.DataFrame],
                 row[f"{a} {name}"] = _value(table, d, a, "reward")
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-# --------------------------------------------------------------------------- the identification study
-
-Z_COLUMNS = ("z_reward", "z_collision_fraction", "z_steps")
-
-
-def load_identification(table: str, folder: str | Path | None = None) -> pd.DataFrame:
-    """``readings``, ``rows``, ``cells`` or ``runs`` of the identification study."""
-    return pd.read_csv(Path(folder or identification_dir()) / f"{table}.csv", keep_default_na=False,
-                       na_values=[""])
-
-
-def candidate_of(readings: pd.DataFrame, dynamics) -> str:
-    """The name of the study's candidate whose fields equal ``dynamics`` (a DynamicsConfig)."""
-    from coordlearn.env.dynamics import DynamicsConfig
-    want = dynamics.as_dict()
-    for _, row in readings.iterrows():
-        values = {}
-        for f in DynamicsConfig.__dataclass_fields__:
-            v, ref = row[f], want[f]
-            if isinstance(ref, bool):
-                v = v if isinstance(v, (bool, np.bool_)) else str(v) == "True"
-            elif isinstance(ref, int):
-                v = int(v)
-            elif isinstance(ref, float):
-                v = float(v)
-            else:
-                v = str(v)
-            values[f] = v
-        if values == want:
-            return str(row["candidate"])
-    raise KeyError("no candidate of the study has these dynamics")
-
-
-def near_best(readings: pd.DataFrame, margin: float) -> pd.DataFrame:
-    """The candidates whose score is within ``margin`` of the best, best first."""
-    ranked = readings.sort_values("score")
-    best = float(ranked["score"].iloc[0])
-    return ranked[ranked["score"] <= best + margin]
-
-
-def row_z(rows: pd.DataFrame, candidates: dict[str, str]) -> pd.DataFrame:
-    """Per IL/JSAL row: the z of each column under each named candidate (label -> candidate)."""
-    out = None
-    for label, cand in candidates.items():
-        part = rows[rows["candidate"] == cand][["domain", "approach", *Z_COLUMNS]]
-        part = part.rename(columns={c: f"{label} {c[2:].replace('_fraction', '')}" for c in Z_COLUMNS})
-        out = part if out is None else out.merge(part, on=["domain", "approach"])
-    return out.reset_index(drop=True)
-
-
-def unfit_rows(rows: pd.DataFrame, threshold: float = 2.0) -> pd.DataFrame:
-    """Per row and column: the best z over all candidates, the candidate reaching it and how
-    many candidates fit (z <= 2); only the cells whose best z stays above ``threshold``."""
-    long = rows.melt(id_vars=["candidate", "domain", "approach"], value_vars=list(Z_COLUMNS),
-                     var_name="column", value_name="z")
-    out = []
-    for (d, a, c), g in long.groupby(["domain", "approach", "column"], sort=False):
-        i = g["z"].idxmin()
-        out.append({"domain": d, "approach": a, "column": c[2:].replace("_fraction", ""),
-                    "best z": float(g.loc[i, "z"]), "best candidate": g.loc[i, "candidate"],
-                    "candidates fitting": int((g["z"] <= 2).sum())})
-    table = pd.DataFrame(out)
-    return table[table["best z"] > threshold].sort_values("best z", ascending=False).reset_index(drop=True)
