@@ -20,10 +20,9 @@ SEEDS = (0, 1, 2, 3)
 
 def run(domain_name, variant, seed, dynamics=IDENTIFIED.dynamics, options=None,
         params=PARAMS, sampled=None):
-    approach = CL(variant, options)
-    result = approach.run(IDENTIFIED.domain(domain_name), params, dynamics, seed,
-                          sampled=sampled)
-    return approach, result
+    result = CL(variant, options).run(IDENTIFIED.domain(domain_name), params, dynamics, seed,
+                                      sampled=sampled)
+    return result.tables, result
 
 
 def within(domain, centres, radius):
@@ -54,8 +53,8 @@ def test_registered_named_and_options_validated():
 def test_hg_region_is_the_doorway_neighbourhood(seed):
     hg = load_domain("HG")
     for variant, radius, c in ((1, 2, 3), (2, 4, 9)):
-        approach, result = run("HG", variant, seed)
-        tables = approach.last_tables
+        learnt, result = run("HG", variant, seed)
+        tables = learnt
         assert result.extras["coordinated_cells"] == c == tables.region.sum()
         assert result.extras["centres"] == 1
         assert np.flatnonzero(tables.centres).tolist() == [hg.cell(2, 2)]
@@ -101,8 +100,8 @@ def test_tr_region_is_one_peak_neighbourhood():
     tr = load_domain("TR")
     for seed in SEEDS[:3]:
         for variant, radius in ((1, 2), (2, 4)):
-            approach, result = run("TR", variant, seed)
-            tables = approach.last_tables
+            learnt, result = run("TR", variant, seed)
+            tables = learnt
             counts = tables.collisions
             assert np.flatnonzero(tables.centres).tolist() == [int(np.argmax(counts))]
             centre = tuple(tr.coords[np.argmax(counts)])
@@ -115,18 +114,18 @@ def test_offline_phase_is_il_and_counts_every_collision():
     hg = IDENTIFIED.domain("HG")
     n_off = PARAMS.offline_episodes
     il = IL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=3)
-    approach, cl = run("HG", 1, seed=3)
+    learnt, cl = run("HG", 1, seed=3)
     for name in ("returns", "collided", "steps", "arrival_step"):
         np.testing.assert_array_equal(getattr(cl.log, name)[:n_off],
                                       getattr(il.log, name)[:n_off])
     assert not np.array_equal(cl.log.returns[n_off:], il.log.returns[n_off:])
     # a collision ends the episode, so one collision per colliding off-line episode
-    assert approach.last_tables.collisions.sum() == il.log.collided[:n_off].sum() > 0
+    assert learnt.collisions.sum() == il.log.collided[:n_off].sum() > 0
 
 
 def test_swap_collisions_are_split_between_the_two_cells():
-    approach, result = run("HG", 1, seed=0, dynamics=LITERAL.dynamics)
-    counts = approach.last_tables.collisions
+    learnt, result = run("HG", 1, seed=0, dynamics=LITERAL.dynamics)
+    counts = learnt.collisions
     assert LITERAL.dynamics.swap_is_collision
     assert counts.sum() == result.log.collided[:PARAMS.offline_episodes].sum()
     assert np.any(counts % 1 == 0.5)
@@ -134,8 +133,8 @@ def test_swap_collisions_are_split_between_the_two_cells():
 
 def test_joint_entries_are_created_within_the_region_only():
     for variant in (1, 2):
-        approach, result = run("HG", variant, seed=2)
-        t = approach.last_tables
+        learnt, result = run("HG", variant, seed=2)
+        t = learnt
         c = int(t.region.sum())
         created = t.created
         assert 0 < created.sum() <= c * c * 16
@@ -155,7 +154,7 @@ def test_no_offline_collision_means_no_region_and_il():
     first = int(np.argmax(il.log.collided))
     assert first >= 1
     params = PARAMS.replace(offline_episodes=first)
-    approach, result = run("HG", 1, seed=11, params=params)
+    learnt, result = run("HG", 1, seed=11, params=params)
     assert result.extras["coordinated_cells"] == 0 and result.extras["centres"] == 0
     assert result.states == hg.n_cells and result.q_values == 4 * hg.n_cells
     np.testing.assert_array_equal(result.log.returns, il.log.returns)
@@ -164,12 +163,12 @@ def test_no_offline_collision_means_no_region_and_il():
 
 def test_same_seed_is_bitwise_identical():
     sampled = np.arange(PARAMS.episodes - 20, PARAMS.episodes)
-    a_app, a = run("HG", 2, seed=7, sampled=sampled)
-    b_app, b = run("HG", 2, seed=7, sampled=sampled)
+    a_learnt, a = run("HG", 2, seed=7, sampled=sampled)
+    b_learnt, b = run("HG", 2, seed=7, sampled=sampled)
     for name in ("returns", "collided", "steps", "arrival_step", "trajectories"):
         np.testing.assert_array_equal(getattr(a.log, name), getattr(b.log, name))
-    assert a_app.last_tables.joint.tobytes() == b_app.last_tables.joint.tobytes()
-    assert a_app.last_tables.q.tobytes() == b_app.last_tables.q.tobytes()
+    assert a_learnt.joint.tobytes() == b_learnt.joint.tobytes()
+    assert a_learnt.q.tobytes() == b_learnt.q.tobytes()
     assert (a.states, a.actions, a.q_values) == (b.states, b.actions, b.q_values)
     _, c = run("HG", 2, seed=8)
     assert not np.array_equal(a.log.returns, c.log.returns)
@@ -180,11 +179,11 @@ def test_same_seed_is_bitwise_identical():
                                      CLOptions(optimistic_bootstrap=True),
                                      CLOptions(scan_check=False)])
 def test_options_run_and_keep_the_offline_phase(options):
-    base_app, base = run("TR", 1, seed=4)
-    app, other = run("TR", 1, seed=4, options=options)
+    base_learnt, base = run("TR", 1, seed=4)
+    learnt, other = run("TR", 1, seed=4, options=options)
     n_off = PARAMS.offline_episodes
     np.testing.assert_array_equal(base.log.returns[:n_off], other.log.returns[:n_off])
-    np.testing.assert_array_equal(base_app.last_tables.region, app.last_tables.region)
+    np.testing.assert_array_equal(base_learnt.region, learnt.region)
     assert other.log.returns.shape == (PARAMS.episodes, 2)
 
 

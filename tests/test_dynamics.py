@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 import oracle
 from coordlearn.env import rng
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import (COLLISION_UPDATES, DynamicsConfig, advance, bootstrap_cell,
+from coordlearn.env.dynamics import (COLLISION_UPDATES, DynamicsConfig, StepArrays, World,
+                                     advance, bootstrap_cell,
                                  env_step, epsilon_greedy, greedy, kernel_args, ordered_moves,
                                  td_target)
 from coordlearn.params import Parameters
@@ -46,31 +47,33 @@ class Compiled:
 
     def __init__(self, domain, cfg):
         self.k = kernel_args(PARAMS, cfg)
-        self.moves = ordered_moves(domain.moves, cfg.action_order)
-        self.starts = np.array(domain.starts, dtype=np.int64)
-        self.goals = np.array(domain.goals, dtype=np.int64)
-        self.nxt = np.empty(2, np.int64)
-        self.rew = np.empty(2)
-        self.reached = np.empty(2, np.bool_)
+        self.world = World(ordered_moves(domain.moves, cfg.action_order),
+                           np.array(domain.starts, dtype=np.int64),
+                           np.array(domain.goals, dtype=np.int64))
+        self.starts = self.world.starts
+
+    @staticmethod
+    def arrays(pos, active, act=(0, 0), s: oracle.Step | None = None) -> StepArrays:
+        out = StepArrays.allocate()
+        out.pos[:], out.active[:], out.act[:] = pos, active, act
+        if s is not None:
+            out.nxt[:], out.rew[:], out.reached[:] = s.nxt, s.rew, s.reached
+        return out
 
     def step(self, pos, active, act):
-        collided = env_step(self.moves, self.goals, np.array(pos, dtype=np.int64),
-                            np.array(active, dtype=np.bool_), np.array(act, dtype=np.int64),
-                            self.k, self.nxt, self.rew, self.reached)
-        return oracle.Step((int(self.nxt[0]), int(self.nxt[1])),
-                           (float(self.rew[0]), float(self.rew[1])),
-                           (bool(self.reached[0]), bool(self.reached[1])), bool(collided))
+        a = self.arrays(pos, active, act)
+        collided = env_step(self.world, self.k, a)
+        return oracle.Step((int(a.nxt[0]), int(a.nxt[1])), (float(a.rew[0]), float(a.rew[1])),
+                           (bool(a.reached[0]), bool(a.reached[1])), bool(collided))
 
     def bootstrap(self, i, s: oracle.Step):
-        return int(bootstrap_cell(i, s.collided, np.array(s.reached, dtype=np.bool_),
-                                  np.array(s.nxt, dtype=np.int64), self.starts, self.k))
+        return int(bootstrap_cell(i, s.collided, self.arrays((0, 0), (True, True), s=s),
+                                  self.starts, self.k))
 
     def advance(self, pos, active, s: oracle.Step):
-        p = np.array(pos, dtype=np.int64)
-        a = np.array(active, dtype=np.bool_)
-        done = advance(p, a, np.array(s.nxt, dtype=np.int64),
-                       np.array(s.reached, dtype=np.bool_), s.collided, self.starts, self.k)
-        return [int(x) for x in p], [bool(x) for x in a], bool(done)
+        a = self.arrays(pos, active, s=s)
+        done = advance(a, s.collided, self.starts, self.k)
+        return [int(x) for x in a.pos], [bool(x) for x in a.active], bool(done)
 
 
 def note(what: str) -> None:

@@ -21,9 +21,7 @@ def hg():
 
 @pytest.fixture(scope="module")
 def hg_run(hg):
-    approach = IDL()
-    result = approach.run(hg, PARAMS, IDENTIFIED.dynamics, seed=1)
-    return approach, result
+    return IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=1)
 
 
 def test_registered_and_options_validated():
@@ -37,8 +35,8 @@ def test_registered_and_options_validated():
 
 
 def test_xi_bounded_and_one_where_no_trace(hg_run):
-    approach, result = hg_run
-    tables = approach.last_tables
+    result = hg_run
+    tables = result.tables
     xi = result.independent_degree
     assert xi.shape == (2, 21)
     assert np.all((xi >= 0.0) & (xi <= 1.0))
@@ -56,18 +54,17 @@ def test_xi_starts_at_one_before_the_first_collision(hg):
     # any collision; pick the first seed whose first collision comes late enough to do so
     for seed in range(50):
         full = IDL().run(hg, PARAMS.replace(episodes=50, averaged_episodes=1),
-                         LITERAL.dynamics, seed=seed)
+                      LITERAL.dynamics, seed=seed)
         first = int(np.argmax(full.log.collided))
         if first >= 2:
             break
     assert full.log.collided[first] and first >= 2
-    approach = IDL()
-    early = approach.run(hg, PARAMS.replace(episodes=first, averaged_episodes=1),
-                         LITERAL.dynamics, seed=seed)
+    early = IDL().run(hg, PARAMS.replace(episodes=first, averaged_episodes=1),
+                      LITERAL.dynamics, seed=seed)
     assert not early.log.collided.any()
     np.testing.assert_array_equal(early.independent_degree, 1.0)
     # xi = 1 never passes line 5 (tau < 1), so no joint state was ever perceived
-    assert approach.last_tables.joint_states.sum() == 0
+    assert early.tables.joint_states.sum() == 0
     np.testing.assert_array_equal(early.log.returns, full.log.returns[:first])
 
 
@@ -94,12 +91,12 @@ def test_same_seed_is_bitwise_identical(hg):
 
 
 def test_counts(hg_run):
-    approach, result = hg_run
+    result = hg_run
     n = 21
     assert result.actions == 4
     assert result.states >= n
     assert result.q_values == 4 * result.states
-    joint = approach.last_tables.joint_states
+    joint = result.tables.joint_states
     assert result.states == n + joint.mean()
     assert result.extras["joint_states"] == joint.mean()
     assert 0 < joint.max() < n * n
@@ -108,16 +105,15 @@ def test_counts(hg_run):
 @pytest.mark.parametrize("metric, radius", [("euclidean", 2.0), ("manhattan", 1.0),
                                             ("chebyshev", 1.0), ("path", 2.0)])
 def test_joint_states_lie_within_perception_distance(hg, metric, radius):
-    approach = IDL(IDLOptions(vision_metric=metric))
-    approach.run(hg, PARAMS.replace(perception_distance=radius), IDENTIFIED.dynamics, seed=2)
+    tables = IDL(IDLOptions(vision_metric=metric)).run(
+        hg, PARAMS.replace(perception_distance=radius), IDENTIFIED.dynamics, seed=2).tables
     dist = vision_distances(hg, metric)
     n = hg.n_cells
     for i in range(2):
-        rows = np.flatnonzero(approach.last_tables.present[i])
+        rows = np.flatnonzero(tables.present[i])
         assert rows.size > 0
         assert np.all(dist[rows // n, rows % n] <= radius)
     # rows never perceived keep their initial value
-    tables = approach.last_tables
     np.testing.assert_array_equal(tables.qc[~tables.present], IDENTIFIED.dynamics.initial_q)
 
 

@@ -3,9 +3,6 @@ fixes a run, and that the compiled IL behaves like the plain-Python oracle."""
 
 from __future__ import annotations
 
-import inspect
-import sys
-
 import numpy as np
 import pytest
 
@@ -23,30 +20,11 @@ LOG_FIELDS = ("returns", "collided", "steps", "arrival_step", "sampled", "sample
 
 
 def learn(approach, domain, cfg, seed, episodes, params=PARAMS):
-    """Run ``approach`` through its public ``run`` and also return its learned Q array.
-
-    The module's compiled loop (``il_loop`` / ``jsal_loop``) is wrapped for the call so that
-    its ``q`` argument can be kept; nothing else changes.  Returns (q, log).
-    """
-    module = sys.modules[type(approach).__module__]
-    loop_name = {"IL": "il_loop", "JSAL": "jsal_loop"}[approach.name]
-    real = getattr(module, loop_name)
-    q_index = list(inspect.signature(getattr(real, "py_func", real)).parameters).index("q")
-    kept = []
-
-    def spy(*args):
-        kept.append(args[q_index])
-        return real(*args)
-
-    setattr(module, loop_name, spy)
-    try:
-        params = params.replace(episodes=episodes,
-                                averaged_episodes=min(params.averaged_episodes, episodes - 1))
-        result = approach.run(domain, params, cfg, seed=seed)
-    finally:
-        setattr(module, loop_name, real)
-    (q,) = kept
-    return q, result.log
+    """Run ``approach`` through its public ``run``; return its learned Q array and its log."""
+    params = params.replace(episodes=episodes,
+                            averaged_episodes=min(params.averaged_episodes, episodes - 1))
+    result = approach.run(domain, params, cfg, seed=seed)
+    return result.tables.q, result.log
 
 
 def greedy_path(q_robot, moves, start, goal, cap=200):

@@ -17,7 +17,7 @@ from typing import Sequence
 
 from tqdm import tqdm
 
-from coordlearn.learners import APPROACH_NAMES, get_approach
+from coordlearn.learners import approach_names
 from coordlearn.env.domains import DOMAIN_NAMES, MapError, load_domain
 from coordlearn.params import Parameters
 from coordlearn.experiment.readings import READINGS
@@ -79,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="run every domain x approach cell (Tables II and III)")
     rep.add_argument("--domains", nargs="*", help=f"default: all of {' '.join(DOMAIN_NAMES)}")
-    rep.add_argument("--approaches", nargs="*", help=f"default: all of {' '.join(APPROACH_NAMES)}")
+    rep.add_argument("--approaches", nargs="*", help=f"default: all of {' '.join(approach_names())}")
     rep.add_argument("--trajectory-domains", nargs="*", default=["HG"],
                      help="domains whose sampled trajectories are written (default HG, Fig. 6)")
     _add_protocol(rep)
@@ -134,11 +134,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.command == "run":
             domain = _names([args.domain], DOMAIN_NAMES, "domain")
-            approach = _names([args.approach], APPROACH_NAMES, "approach")
+            approach = _names([args.approach], approach_names(), "approach")
             return _run_cells(args, domain, approach, None)
         if args.command == "reproduce":
             domains = _names(args.domains, DOMAIN_NAMES, "domain")
-            approaches = _names(args.approaches, APPROACH_NAMES, "approach")
+            approaches = _names(args.approaches, approach_names(), "approach")
             traj = set(_names(args.trajectory_domains, DOMAIN_NAMES, "domain")) if args.trajectory_domains else set()
             return _run_cells(args, domains, approaches, traj)
         if args.command == "identify":

@@ -26,9 +26,10 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from coordlearn.compiled import helper
 from coordlearn.env import rng
+from coordlearn.open_points import open_point
 from coordlearn.params import check_choices
 
 COLLISION_UPDATES = ("terminal", "bootstrap_start", "bootstrap_next", "none")
@@ -72,19 +73,84 @@ class DynamicsConfig:
             (:mod:`coordlearn.traces`) instead of one-step Q-learning.
     """
 
-    step_cap: int = 1000
-    move_cost: float = 0.0
-    initial_q: float = 0.0
-    swap_is_collision: bool = True
-    arrived_leaves: bool = True
-    collision_ends_episode: bool = True
-    collision_update: str = "terminal"
-    tie_break: str = "random"
-    action_order: str = "NESW"
-    jsal_exploration: str = "joint"
-    jsal_arrived: str = "free"
-    step_metric: str = "max"
-    baseline_trace: bool = False
+    # Every field is an open point (coordlearn.open_points): its metadata says how a reading
+    # that departs from the default is worded, which values are defensible, and the evidence.
+    # The defaults are the literal reading.
+    step_cap: int = open_point(
+        1000, group="environment", section="1", point="step cap T",
+        wording="episodes are cut after T = {} steps", values=(250, 500, 1000),
+        evidence="[tables] CMU JSAL's 236.5 steps need T well above 250",
+        study=("step_cap=250", "step_cap=500"))
+    move_cost: float = open_point(
+        0.0, group="baselines", section="1", point="learning-only cost of a move",
+        wording="a learning-only cost of {} per move (the returns reported are the paper's "
+                "rewards only)",
+        values=(0.0, 0.05, 0.2), evidence="[choice] 0 in the reward list",
+        study=("move_cost=0.05", "move_cost=0.2,initial_q=0"), invented=True)
+    initial_q: float = open_point(
+        0.0, group="baselines", section="5", point="initial Q values",
+        wording="every Q value starts at {:+g} (the paper does not say; 0 is the natural value)",
+        values=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0), evidence="[choice] unstated",
+        study=("initial_q=0", "initial_q=*"))
+    swap_is_collision: bool = open_point(
+        True, group="environment", section="1", point="swapping cells is a collision",
+        wording="robots swapping cells in one step {}", values=(True, False),
+        labels={True: "collide", False: "do not collide"},
+        evidence="[choice] physically it is", study=("swap_is_collision",))
+    arrived_leaves: bool = open_point(
+        True, group="environment", section="1", point="an arrived robot leaves the grid",
+        wording="an arrived robot {}", values=(True, False),
+        labels={True: "leaves the grid", False: "stays on its goal as an obstacle"},
+        evidence="[choice] TTG's shared goal needs it", study=("arrived_stays",))
+    collision_ends_episode: bool = open_point(
+        True, group="environment", section="1", point="a collision ends the episode",
+        wording="a collision {}", values=(True, False),
+        labels={True: "ends the episode",
+                False: "sends both robots back to their starts and the episode goes on"},
+        evidence="[tables] Reward ~ 20(1 - c) - 10c in 44 of 45 rows",
+        study=("collision_restarts",))
+    collision_update: str = open_point(
+        "terminal", group="baselines", section="5", point="what the colliding step learns from",
+        wording="the colliding step learns from {}", values=COLLISION_UPDATES,
+        labels={"terminal": "its reward alone (a terminal step)",
+                "bootstrap_start": "the value of the start cells",
+                "bootstrap_next": "the value of the cell moved into",
+                "none": "nothing (no update)"},
+        evidence="[choice] unstated",
+        study=("collision_update=terminal", "base", "collision_update=none"))
+    tie_break: str = open_point(
+        "random", group="baselines", section="5", point="greedy ties",
+        wording="greedy ties go to the {} action", values=TIE_BREAKS,
+        labels={"first": "first", "random": "a random tied"}, evidence="[choice] unstated",
+        study=("ties_first_NESW", "ties_first_ESWN"))
+    action_order: str = open_point(
+        "NESW", group="baselines", section="5", point="action order (for first-index ties)",
+        wording="the actions are ordered {}", values=("NESW", "ESWN"),
+        evidence="[paper] lists E, S, W, N", study=("ties_first_ESWN",))
+    jsal_exploration: str = open_point(
+        "joint", group="baselines", section="5", point="JSAL's exploration",
+        wording="JSAL explores {}", values=JSAL_EXPLORATIONS,
+        labels={"per_robot": "per robot (each part of the joint action is random with "
+                             "probability epsilon)",
+                "joint": "on the joint action"},
+        evidence="[choice]", study=("jsal_joint_exploration",))
+    jsal_arrived: str = open_point(
+        "free", group="baselines", section="5",
+        point="JSAL's arrived robot's part of the joint action",
+        wording="JSAL's arrived robot's part of the joint action is {}", values=JSAL_ARRIVED,
+        labels={"free": "ignored", "fixed": "held at the first action"},
+        evidence="[choice]", study=("jsal_arrived_fixed",))
+    step_metric: str = open_point(
+        "max", group="metric", section="1", point="Step column", wording="Step is {}",
+        values=STEP_METRICS,
+        labels={"mean": "the mean of the two robots' arrival steps",
+                "max": "the time until both robots arrived"},
+        evidence="[tables] ISR IL 6.28 while each robot needs at least 4", study=("step_max",))
+    baseline_trace: bool = open_point(
+        False, group="baselines", section="5", point="IL and JSAL learn with Q(lambda)",
+        wording="IL and JSAL learn with Q(lambda) {}", values=(False, True),
+        labels={True: "(Watkins, replacing traces)", False: "off"},
+        evidence="[paper] lambda = 0.8 is in Table I", study=("q_lambda", "q_lambda,initial_q=0"))
 
     def __post_init__(self) -> None:
         if not isinstance(self.step_cap, (int, np.integer)) or self.step_cap < 1:
@@ -155,7 +221,16 @@ def ordered_moves(moves: np.ndarray, action_order: str) -> np.ndarray:
 # --------------------------------------------------------------------------- compiled core
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+class World(NamedTuple):
+    """The static arrays of a run: the move table (columns in the reading's action order),
+    and the two robots' start and goal cells."""
+
+    moves: np.ndarray  # (N, 4)
+    starts: np.ndarray  # (2,)
+    goals: np.ndarray  # (2,)
+
+
+@helper
 def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
     """One simultaneous step (steps 1 to 3 of the module docstring) on scalars.
 
@@ -184,7 +259,7 @@ def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
     return n0, n1, r0, r1, g0, g1, collided
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def _reward(on, collided, p, n, goal, k):
     if not on:
         return 0.0, False
@@ -201,9 +276,8 @@ class StepArrays(NamedTuple):
     """Both robots' state as 2-element arrays, for the array helpers (:func:`env_step`,
     :func:`advance`, :func:`start_episode`, :func:`record_step`) that IDL and CL use.
 
-    Allocated once per run by :meth:`allocate`, outside the compiled loop: the loops are
-    compiled without Numba's reference counting (``_nrt=False``, see :mod:`.approaches.il`),
-    and such a loop cannot allocate.
+    Allocated once per run by :meth:`allocate`, outside the compiled loop: a
+    :data:`~coordlearn.compiled.loop` cannot allocate.
     """
 
     pos: np.ndarray  # the cells
@@ -219,17 +293,19 @@ class StepArrays(NamedTuple):
                    np.zeros(2, np.int64), np.zeros(2), np.zeros(2, np.bool_))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def env_step(moves, goals, pos, active, act, k, nxt, rew, reached):
-    """:func:`step_pair` on arrays: writes the cells moved into into ``nxt``, the rewards
-    into ``rew`` and the arrivals into ``reached``; returns whether the robots collided."""
-    n0, n1, r0, r1, g0, g1, collided = step_pair(moves, goals, pos[0], pos[1], act[0], act[1],
-                                                  active[0], active[1], k)
-    nxt[0], nxt[1], rew[0], rew[1], reached[0], reached[1] = n0, n1, r0, r1, g0, g1
+@helper
+def env_step(world, k, s):
+    """:func:`step_pair` on the :class:`StepArrays` ``s``: writes the cells moved into into
+    ``s.nxt``, the rewards into ``s.rew`` and the arrivals into ``s.reached``; returns
+    whether the robots collided."""
+    n0, n1, r0, r1, g0, g1, collided = step_pair(world.moves, world.goals, s.pos[0], s.pos[1],
+                                                  s.act[0], s.act[1], s.active[0], s.active[1],
+                                                  k)
+    s.nxt[0], s.nxt[1], s.rew[0], s.rew[1], s.reached[0], s.reached[1] = n0, n1, r0, r1, g0, g1
     return collided
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def bootstrap(collided, reached, nxt, start, k):
     """The cell whose value a robot's update bootstraps from after a step.
 
@@ -250,16 +326,16 @@ def bootstrap(collided, reached, nxt, start, k):
     return nxt
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def bootstrap_cell(i, collided, reached, nxt, starts, k):
-    """:func:`bootstrap` for robot i on the arrays of :func:`env_step`."""
-    return bootstrap(collided, reached[i], nxt[i], starts[i], k)
+@helper
+def bootstrap_cell(i, collided, s, starts, k):
+    """:func:`bootstrap` for robot i on the :class:`StepArrays` ``s``."""
+    return bootstrap(collided, s.reached[i], s.nxt[i], starts[i], k)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def greedy(q_row, tie_random, stream):
     """argmax of a Q row; ties broken uniformly at random (reservoir sampling, drawing from
-    the :mod:`~coordlearn.rng` ``stream``) or to the first."""
+    the :mod:`~coordlearn.env.rng` ``stream``) or to the first."""
     best = q_row[0]
     idx = 0
     count = 1
@@ -276,7 +352,7 @@ def greedy(q_row, tie_random, stream):
     return idx
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def epsilon_greedy(q_row, epsilon, tie_random, stream):
     """The fixed epsilon-greedy policy of Section V-A."""
     u = rng.random(stream)
@@ -286,7 +362,7 @@ def epsilon_greedy(q_row, epsilon, tie_random, stream):
     return greedy(q_row, tie_random, stream)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def row_max(q_row):
     best = q_row[0]
     for a in range(1, q_row.shape[0]):
@@ -295,50 +371,62 @@ def row_max(q_row):
     return best
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def record_pair(ep, t, n0, n1, on0, on1, r0, r1, g0, g1, returns, arrival_step, slot, traj):
+class LogArrays(NamedTuple):
+    """The six per-episode arrays of an :class:`EpisodeLog` that the compiled loops fill."""
+
+    returns: np.ndarray  # (E, 2)
+    collided: np.ndarray  # (E,)
+    steps: np.ndarray  # (E,)
+    arrival_step: np.ndarray  # (E, 2)
+    sample_of: np.ndarray  # (E,)
+    trajectories: np.ndarray  # (samples, T + 1, 2)
+
+
+@helper
+def record_pair(log, ep, t, slot, n0, n1, on0, on1, r0, r1, g0, g1):
     """Accumulate the reported (environment) returns, arrival steps and sampled trajectories.
 
     Called after step ``t`` (0-based) with the robots' active flags from before the step and
-    ``n0, n1``, the cells they moved into; ``slot`` is the episode's row in ``traj`` (-1 when
-    it is not sampled), looked up once per episode because it is most of this function's cost.
+    ``n0, n1``, the cells they moved into; ``slot`` is the episode's row in the trajectories
+    (-1 when it is not sampled), looked up once per episode because it is most of this
+    function's cost.
     """
     if on0:
-        returns[ep, 0] += r0
+        log.returns[ep, 0] += r0
         if g0:
-            arrival_step[ep, 0] = t + 1
+            log.arrival_step[ep, 0] = t + 1
     if on1:
-        returns[ep, 1] += r1
+        log.returns[ep, 1] += r1
         if g1:
-            arrival_step[ep, 1] = t + 1
-    if slot >= 0 and t + 1 < traj.shape[1]:
-        traj[slot, t + 1, 0] = n0 if on0 else -1
-        traj[slot, t + 1, 1] = n1 if on1 else -1
+            log.arrival_step[ep, 1] = t + 1
+    if slot >= 0 and t + 1 < log.trajectories.shape[1]:
+        log.trajectories[slot, t + 1, 0] = n0 if on0 else -1
+        log.trajectories[slot, t + 1, 1] = n1 if on1 else -1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def record_step(ep, t, nxt, active, rew, reached, returns, arrival_step, sample_of, traj):
-    """:func:`record_pair` on the arrays of :func:`env_step`."""
-    record_pair(ep, t, nxt[0], nxt[1], active[0], active[1], rew[0], rew[1], reached[0],
-                reached[1], returns, arrival_step, sample_of[ep], traj)
+@helper
+def record_step(log, ep, t, s):
+    """:func:`record_pair` on the :class:`StepArrays` ``s``."""
+    record_pair(log, ep, t, log.sample_of[ep], s.nxt[0], s.nxt[1], s.active[0], s.active[1],
+                s.rew[0], s.rew[1], s.reached[0], s.reached[1])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def record_start(ep, starts, sample_of, traj):
+@helper
+def record_start(log, ep, starts):
     """Record t = 0 (the start cells) of a sampled episode."""
-    s = sample_of[ep]
-    if s >= 0:
-        traj[s, 0, 0] = starts[0]
-        traj[s, 0, 1] = starts[1]
+    slot = log.sample_of[ep]
+    if slot >= 0:
+        log.trajectories[slot, 0, 0] = starts[0]
+        log.trajectories[slot, 0, 1] = starts[1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def start_episode(ep, starts, pos, active, sample_of, traj):
+@helper
+def start_episode(log, ep, starts, s):
     """Put both robots on their start cells (and record t = 0 of a sampled episode)."""
     for i in range(2):
-        pos[i] = starts[i]
-        active[i] = True
-    record_start(ep, starts, sample_of, traj)
+        s.pos[i] = starts[i]
+        s.active[i] = True
+    record_start(log, ep, starts)
 
 
 @dataclass
@@ -368,8 +456,14 @@ class EpisodeLog:
                    np.asarray(sampled, dtype=np.int64), sample_of,
                    -np.ones((len(sampled), step_cap + 1, 2), dtype=np.int64))
 
+    @property
+    def arrays(self) -> LogArrays:
+        """The arrays the compiled loops fill, as one argument."""
+        return LogArrays(self.returns, self.collided, self.steps, self.arrival_step,
+                         self.sample_of, self.trajectories)
 
-@njit(cache=True, inline="always", error_model="numpy")
+
+@helper
 def advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k):
     """Step 4 of the module docstring on scalars: returns the robots' new cells and active
     flags, and whether the episode ended."""
@@ -387,16 +481,16 @@ def advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k):
     return p0, p1, on0, on1, not (on0 or on1)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def advance(pos, active, nxt, reached, collided, starts, k):
-    """:func:`advance_pair` on the arrays of :func:`env_step`."""
-    pos[0], pos[1], active[0], active[1], done = advance_pair(
-        pos[0], pos[1], active[0], active[1], nxt[0], nxt[1], reached[0], reached[1],
-        collided, starts, k)
+@helper
+def advance(s, collided, starts, k):
+    """:func:`advance_pair` on the :class:`StepArrays` ``s``."""
+    s.pos[0], s.pos[1], s.active[0], s.active[1], done = advance_pair(
+        s.pos[0], s.pos[1], s.active[0], s.active[1], s.nxt[0], s.nxt[1], s.reached[0],
+        s.reached[1], collided, starts, k)
     return done
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def td_target(reward, boot, next_max, k):
     """The one-step Q-learning target of equation (2), r + gamma max_a' Q(s', a').
 
@@ -410,7 +504,7 @@ def td_target(reward, boot, next_max, k):
     return target
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def joint_bootstrap_pair(collided, g0, g1, on0, on1, n0, n1, starts, n_cells, k):
     """Like :func:`bootstrap` for a learner over the joint state s1 * N + s2."""
     if collided:
@@ -427,8 +521,8 @@ def joint_bootstrap_pair(collided, g0, g1, on0, on1, n0, n1, starts, n_cells, k)
     return n0 * n_cells + n1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def joint_bootstrap(collided, reached, active, nxt, starts, n_cells, k):
-    """:func:`joint_bootstrap_pair` on the arrays of :func:`env_step`."""
-    return joint_bootstrap_pair(collided, reached[0], reached[1], active[0], active[1],
-                                nxt[0], nxt[1], starts, n_cells, k)
+@helper
+def joint_bootstrap(collided, s, starts, n_cells, k):
+    """:func:`joint_bootstrap_pair` on the :class:`StepArrays` ``s``."""
+    return joint_bootstrap_pair(collided, s.reached[0], s.reached[1], s.active[0], s.active[1],
+                                s.nxt[0], s.nxt[1], starts, n_cells, k)

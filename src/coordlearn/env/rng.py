@@ -20,7 +20,8 @@ once per draw) and ``state[1248]`` the index of the next word (624 means "twist 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from coordlearn.compiled import helper
 
 _N = 624
 _M = 397
@@ -29,7 +30,7 @@ _INDEX = 2 * _N
 STATE_SIZE = 2 * _N + 1
 
 
-@njit(cache=True)
+@helper
 def seed_stream(state: np.ndarray, seed: int) -> None:
     """Seed ``state`` in place as MT19937's ``init_genrand(seed)`` (seed taken mod 2**32)."""
     s = np.uint32(seed & 0xFFFFFFFF)
@@ -39,7 +40,7 @@ def seed_stream(state: np.ndarray, seed: int) -> None:
     state[_INDEX] = _N
 
 
-@njit(cache=True)
+@helper
 def stream(seed: int) -> np.ndarray:
     """A new stream seeded with ``seed``."""
     state = np.empty(STATE_SIZE, np.uint32)
@@ -47,7 +48,7 @@ def stream(seed: int) -> np.ndarray:
     return state
 
 
-@njit(cache=True, inline="always")
+@helper
 def _twist(state):
     """Regenerate all 624 words (the reference implementation's three loops) and temper
     them into ``state[624:1248]``.
@@ -78,7 +79,7 @@ def _twist(state):
     state[_INDEX] = 0
 
 
-@njit(cache=True, inline="always")
+@helper
 def next_uint32(state: np.ndarray) -> np.uint32:
     """The next tempered 32-bit word."""
     i = state[_INDEX]
@@ -89,7 +90,7 @@ def next_uint32(state: np.ndarray) -> np.uint32:
     return state[_N + i]
 
 
-@njit(cache=True, inline="always")
+@helper
 def random(state: np.ndarray) -> float:
     """A uniform double in [0, 1) from two words (``genrand_res53``), as ``np.random.random``."""
     a = next_uint32(state) >> np.uint32(5)
@@ -97,7 +98,7 @@ def random(state: np.ndarray) -> float:
     return (a * 67108864.0 + b) / 9007199254740992.0
 
 
-@njit(cache=True, inline="always")
+@helper
 def randint(state: np.ndarray, n: int) -> int:
     """A uniform integer in [0, n) for 1 <= n <= 2**32, as Numba's ``np.random.randint(n)``:
     the low bits of one word, rejected until below n (never rejected when n is a power of 2).

@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
+import pandas as pd
 
-from coordlearn.learners import APPROACH_NAMES, get_approach
+from coordlearn.learners import get_spec
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.env.dynamics import STEP_METRICS
-from coordlearn.experiment.metrics import learning_curve, mean_ci95, run_metrics
+from coordlearn.experiment.metrics import learning_curve, run_metrics, summarise_frame
 from coordlearn.params import Parameters
 from coordlearn.experiment.readings import Reading, get_reading
 
@@ -80,7 +81,7 @@ def run_seeds(seed: int, runs: int, episodes: int, window: int,
 def execute(task: Task) -> RunSummary:
     """Run one task (in this or a worker process)."""
     domain = task.reading.domain(task.domain)
-    approach = get_approach(task.approach)
+    approach = task.reading.approach(task.approach)
     result = approach.run(domain, task.params, task.reading.dynamics, task.seed,
                           np.array(task.sampled, dtype=np.int64))
     window = task.params.averaged_episodes
@@ -119,8 +120,8 @@ def run_tasks(tasks: Sequence[Task], jobs: int = 1,
     else:
         # Import every approach's module before forking, so that all workers run the code
         # this process loaded, even if the files change while the work goes on.
-        for name in {t.approach for t in tasks}:
-            get_approach(name)
+        for t in tasks:
+            t.reading.approach(t.approach)
         # Longest cells first: JSAL on the large maps dominates the wall time.
         order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
@@ -134,28 +135,24 @@ def run_tasks(tasks: Sequence[Task], jobs: int = 1,
 
 
 def _cost_hint(task: Task) -> float:
-    n = load_domain(task.domain).n_cells
-    return n * n if task.approach == "JSAL" else n
+    return get_spec(task.approach).cost(load_domain(task.domain).n_cells)
 
 
 def summarise(runs: Iterable[RunSummary]) -> list[dict[str, object]]:
-    """One row per (domain, approach) with the columns of Tables II and III."""
+    """One row per (domain, approach) with the columns of Tables II and III: the runs' values
+    summarised by :func:`~coordlearn.experiment.metrics.summarise_frame`."""
     cells: dict[tuple[str, str], list[RunSummary]] = {}
     for r in runs:
         cells.setdefault((r.domain, r.approach), []).append(r)
-    rows = []
-    for (d, a), rs in cells.items():
-        rs = sorted(rs, key=lambda r: r.run)
-        reward, reward_ci = mean_ci95(np.array([r.reward for r in rs]))
-        coll, coll_ci = mean_ci95(np.array([r.collision_fraction for r in rs]))
-        steps, steps_ci = mean_ci95(np.array([r.steps for r in rs]))
-        states = float(np.mean([r.states for r in rs]))
-        q_values = float(np.mean([r.q_values for r in rs]))
-        rows.append({"domain": d, "approach": a, "states": states, "actions": q_values / states,
-                     "q_values": q_values, "reward": reward, "reward_ci95": reward_ci,
-                     "collision_fraction": coll, "collision_ci95": coll_ci,
-                     "steps": steps, "steps_ci95": steps_ci})
-    return rows
+    # each cell's runs by run index, so that a mean does not depend on the order in which
+    # the worker processes finished
+    frame = pd.DataFrame(
+        [{"domain": r.domain, "approach": r.approach, "states": r.states, "q_values": r.q_values,
+          "reward": r.reward, "collision_fraction": r.collision_fraction, "steps": r.steps}
+         for rs in cells.values() for r in sorted(rs, key=lambda r: r.run)],
+        columns=["domain", "approach", "states", "q_values", "reward", "collision_fraction",
+                 "steps"])
+    return summarise_frame(frame).to_dict("records")
 
 
 @dataclass
@@ -189,7 +186,7 @@ def run_experiment(domain: str | Sequence[str], approach: str | Sequence[str], r
     domains = [domain] if isinstance(domain, str) else list(domain)
     approaches = [approach] if isinstance(approach, str) else list(approach)
     domains = [load_domain(d).name for d in domains]
-    approaches = [get_approach(a).name for a in approaches]
+    approaches = [get_spec(a).name for a in approaches]
     rd = get_reading(reading) if isinstance(reading, str) else reading
     params = (params or Parameters()).replace(runs=runs, episodes=episodes)
     if curve_bin < 1 or params.episodes % curve_bin:
@@ -199,6 +196,6 @@ def run_experiment(domain: str | Sequence[str], approach: str | Sequence[str], r
     return ExperimentResult(results, summarise(results), rd, params, curve_bin)
 
 
-__all__ = ["APPROACH_NAMES", "DOMAIN_NAMES", "ExperimentResult", "RunSummary",
+__all__ = ["DOMAIN_NAMES", "ExperimentResult", "RunSummary",
            "SUMMARY_COLUMNS", "Task", "make_tasks", "run_experiment", "run_seeds",
            "run_tasks", "summarise"]

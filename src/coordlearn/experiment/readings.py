@@ -1,69 +1,76 @@
-"""The two readings of the open semantics that travel through the whole reproduction.
+"""Readings of the open points: one declarative object per reading, and the two that travel
+through the whole reproduction.
 
-* **literal**: only what the paper states, each open point at its most natural value;
+A :class:`Reading` is the set of decisions on what the paper leaves open, in five groups
+(:data:`coordlearn.open_points.GROUPS`): the environment (step cap, collisions, arrival), the
+learning rules the baselines share (initial Q, ties, what a collision teaches, JSAL's
+exploration, ...), the metric (Step), and the open options of IDL and of CL.  Each decision is
+a field declared with :func:`coordlearn.open_points.open_point`, whose metadata gives its
+wording, its defensible values and its evidence; so a reading's departures
+(:attr:`Reading.departures`), the book's table of open points (:func:`open_points_table`), a
+reading read back from a CSV row (:func:`reading_from_row`) and any grid of readings
+(:func:`grid`) are all generated from the declarations.
+
+* **literal**: only what the paper states, each open point at its most natural value (every
+  field's default);
 * **identified**: the reading that best fits the paper's IL and JSAL rows in the
-  identification study (:mod:`coordlearn.identify`, results in ``data/identification/``),
-  with every departure from the literal reading named (:attr:`Reading.departures`).
+  identification study (:mod:`coordlearn.experiment.identify`, results in
+  ``data/identification/``), with every departure from the literal reading named.
 
 IDL's and CL's rows are never used to choose anything here.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
+import json
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
+
+import pandas as pd
 
 from coordlearn.env.domains import Domain, load_domain
 from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.learners import Approach, get_spec, specs
+from coordlearn.open_points import GROUPS, OpenPoint, coerce, open_points
 
-#: How each open point is worded when a reading departs from the literal value.
-_WORDING = {
-    "step_cap": "episodes are cut after T = {} steps",
-    "move_cost": "a learning-only cost of {} per move (the returns reported are the paper's rewards only)",
-    "initial_q": "every Q value starts at {:+g} (the paper does not say; 0 is the natural value)",
-    "swap_is_collision": "robots swapping cells in one step {}",
-    "arrived_leaves": "an arrived robot {}",
-    "collision_ends_episode": "a collision {}",
-    "collision_update": "the colliding step learns from {}",
-    "tie_break": "greedy ties go to the {} action",
-    "action_order": "the actions are ordered {}",
-    "jsal_exploration": "JSAL explores {}",
-    "jsal_arrived": "JSAL's arrived robot's part of the joint action is {}",
-    "step_metric": "Step is {}",
-    "baseline_trace": "IL and JSAL learn with Q(lambda) {}",
-}
-_VALUES = {
-    ("swap_is_collision", True): "collide", ("swap_is_collision", False): "do not collide",
-    ("arrived_leaves", True): "leaves the grid", ("arrived_leaves", False): "stays on its goal as an obstacle",
-    ("collision_ends_episode", True): "ends the episode",
-    ("collision_ends_episode", False): "sends both robots back to their starts and the episode goes on",
-    ("collision_update", "terminal"): "its reward alone (a terminal step)",
-    ("collision_update", "bootstrap_start"): "the value of the start cells",
-    ("collision_update", "bootstrap_next"): "the value of the cell moved into",
-    ("collision_update", "none"): "nothing (no update)",
-    ("tie_break", "first"): "first", ("tie_break", "random"): "a random tied",
-    ("jsal_exploration", "per_robot"): "per robot (each part of the joint action is random with probability epsilon)",
-    ("jsal_exploration", "joint"): "on the joint action",
-    ("jsal_arrived", "free"): "ignored", ("jsal_arrived", "fixed"): "held at the first action",
-    ("step_metric", "mean"): "the mean of the two robots' arrival steps",
-    ("step_metric", "max"): "the time until both robots arrived",
-    ("baseline_trace", True): "(Watkins, replacing traces)", ("baseline_trace", False): "off",
-}
+RobotCells = dict[str, tuple[tuple[int, int], tuple[int, int]]]
+
+
+def option_groups() -> dict[str, Any]:
+    """The registered approaches' option groups (``idl``, ``cl``) and their default options."""
+    out: dict[str, Any] = {}
+    for spec in specs():
+        if spec.options and spec.options not in out:
+            out[spec.options] = spec.default_options
+    return {g: out[g] for g in sorted(out, key=_group_rank)}
+
+
+def _group_rank(group: str) -> tuple[int, str]:
+    # the known groups in their book order, then any other (a new approach's) by name
+    return (GROUPS.index(group) if group in GROUPS else len(GROUPS), group)
 
 
 @dataclass(frozen=True)
 class Reading:
-    """A named configuration of the open points.
+    """A named set of decisions on the open points.
 
     Attributes:
-        name: ``literal`` or ``identified`` (or a candidate's name in the study).
-        dynamics: the environment and baseline semantics.
+        name: ``literal`` or ``identified`` (or a candidate's name in a study).
+        dynamics: the environment, the shared learning rules and the metric
+            (:class:`~coordlearn.env.dynamics.DynamicsConfig`; its fields carry their groups).
         robot_cells: per domain, other (row, col) start cells for robots 1 and 2 than the map
             file's (only for maps whose robot cells are a reconstruction).
+        learner_options: per option group of a registered approach (``idl``, ``cl``), the
+            options this reading sets; a group it does not set has the approach's defaults.
     """
 
     name: str
-    dynamics: DynamicsConfig
-    robot_cells: dict[str, tuple[tuple[int, int], tuple[int, int]]] = field(default_factory=dict)
+    dynamics: DynamicsConfig = field(default_factory=DynamicsConfig)
+    robot_cells: RobotCells = field(default_factory=dict)
+    learner_options: dict[str, Any] = field(default_factory=dict)
 
     def domain(self, name: str) -> Domain:
         """The domain as this reading uses it (robot cells replaced where the reading says)."""
@@ -73,33 +80,185 @@ class Reading:
             return domain
         return domain.with_starts((domain.cell(*cells[0]), domain.cell(*cells[1])))
 
+    def options(self, group: str) -> Any:
+        """The options of an approach's option group (``idl``, ``cl``) under this reading."""
+        if group in self.learner_options:
+            return self.learner_options[group]
+        defaults = option_groups()
+        if group not in defaults:
+            raise KeyError(f"no registered approach has the option group {group!r}")
+        return defaults[group]
+
+    def approach(self, name: str) -> Approach:
+        """A fresh learner of the registered approach ``name`` with this reading's options."""
+        spec = get_spec(name)
+        return spec.make(self.options(spec.options) if spec.options else None)
+
+    def settings(self) -> Iterator[tuple[OpenPoint, Any]]:
+        """Every open point with this reading's value, group by group (:data:`GROUPS`)."""
+        parts = [self.dynamics] + [self.options(g) for g in option_groups()]
+        found = [pair for part in parts for pair in open_points(part)]
+        for group in sorted({op.group for op, _ in found}, key=_group_rank):
+            yield from (pair for pair in found if pair[0].group == group)
+
+    def fields(self) -> dict[str, Any]:
+        """Every open point as ``{"group.name": value}``, plus ``robot_cells`` (JSON)."""
+        out = {f"{op.group}.{op.name}": value for op, value in self.settings()}
+        out["robot_cells"] = (json.dumps(self.robot_cells, sort_keys=True)
+                              if self.robot_cells else "")
+        return out
+
+    def replace(self, name: str | None = None, **values: Any) -> "Reading":
+        """A copy with some open points changed, named by field (``step_cap``) or by group
+        and field (``environment.step_cap``, ``idl.decay``); values are coerced to the
+        field's type, so strings read from a file work."""
+        dyn: dict[str, Any] = {}
+        opts: dict[str, dict[str, Any]] = {}
+        cells = self.robot_cells
+        for key, value in values.items():
+            if key == "robot_cells":
+                cells = _robot_cells(value)
+                continue
+            op = resolve(key)
+            if op.group in option_groups():
+                config = type(self.options(op.group))
+                opts.setdefault(op.group, {})[op.name] = coerce(config, op.name, value)
+            else:
+                dyn[op.name] = coerce(DynamicsConfig, op.name, value)
+        learner = dict(self.learner_options)
+        defaults = option_groups()
+        for group, changes in opts.items():
+            learner[group] = dataclasses.replace(self.options(group), **changes)
+            if learner[group] == defaults[group]:  # keep equal readings equal
+                del learner[group]
+        return Reading(self.name if name is None else name, self.dynamics.replace(**dyn),
+                       dict(cells), learner)
+
     @property
     def departures(self) -> tuple[str, ...]:
         """Each way in which this reading departs from the literal one, in words."""
-        out = []
-        for name, (_, value) in LITERAL_DYNAMICS.differences(self.dynamics).items():
-            out.append(_WORDING[name].format(_VALUES.get((name, value), value)))
+        literal = {(op.group, op.name): value for op, value in LITERAL.settings()}
+        out = [op.describe(value) for op, value in _field_order(self)
+               if value != literal[op.group, op.name]]
         for dom, (r1, r2) in sorted(self.robot_cells.items()):
-            out.append(f"{dom}: the robots start at {r1} and {r2} (row, col) instead of the map file's cells")
+            out.append(f"{dom}: the robots start at {r1} and {r2} (row, col) instead of the "
+                       "map file's cells")
         return tuple(out)
 
 
-LITERAL_DYNAMICS = DynamicsConfig(
-    step_cap=1000,
-    move_cost=0.0,
-    initial_q=0.0,
-    swap_is_collision=True,
-    arrived_leaves=True,
-    collision_ends_episode=True,
-    collision_update="terminal",
-    tie_break="random",
-    action_order="NESW",
-    jsal_exploration="joint",
-    jsal_arrived="free",
-    step_metric="max",
-    baseline_trace=False,
+def _field_order(reading: Reading) -> list[tuple[OpenPoint, Any]]:
+    # The order the fields are declared in: the dynamics first, then each option group.
+    parts = [reading.dynamics] + [reading.options(g) for g in option_groups()]
+    return [pair for part in parts for pair in open_points(part)]
+
+
+def _robot_cells(value: Any) -> RobotCells:
+    if isinstance(value, str):
+        if not value.strip():
+            return {}
+        raw = json.loads(value)
+    else:
+        raw = value or {}
+    return {str(d): (tuple(int(x) for x in pair[0]), tuple(int(x) for x in pair[1]))
+            for d, pair in raw.items()}
+
+
+def resolve(key: str) -> OpenPoint:
+    """The open point named ``key``: a field name (``step_cap``) when it is unambiguous, or
+    group and field (``environment.step_cap``).  KeyError names the choices."""
+    points = [op for op, _ in LITERAL.settings()]
+    group, _, name = key.rpartition(".")
+    hits = [op for op in points if op.name == name and (not group or op.group == group)]
+    if len(hits) == 1:
+        return hits[0]
+    if not hits:
+        known = ", ".join(f"{op.group}.{op.name}" for op in points)
+        raise KeyError(f"unknown open point {key!r}; choose from {known}")
+    raise KeyError(f"{key!r} is ambiguous: say "
+                   + " or ".join(f"{op.group}.{op.name}" for op in hits))
+
+
+def reading_from_row(row: Mapping[str, Any], name: str | None = None) -> Reading:
+    """The reading a CSV row describes: columns named like open points (plain or
+    ``group.name``) and optionally ``robot_cells`` (JSON); other columns are ignored and
+    missing open points keep the literal value."""
+    known = {op.name for op, _ in LITERAL.settings()} | {
+        f"{op.group}.{op.name}" for op, _ in LITERAL.settings()}
+    values = {k: v for k, v in row.items() if k in known or k == "robot_cells"}
+    if "robot_cells" in values and pd.isna(values["robot_cells"]):
+        values["robot_cells"] = ""
+    label = name if name is not None else str(row.get("candidate", row.get("name", "row")))
+    return LITERAL.replace(name=label, **values)
+
+
+def grid(base: Reading, factors: Mapping[str, Sequence[Any]]) -> list[Reading]:
+    """Every combination of the ``factors`` (open point -> values) applied to ``base``."""
+    keys = list(factors)
+    out = []
+    for combo in itertools.product(*(factors[k] for k in keys)):
+        label = ",".join(f"{k}={v}" for k, v in zip(keys, combo))
+        out.append(base.replace(name=label or base.name, **dict(zip(keys, combo))))
+    return out
+
+
+#: Decisions the reproduction takes that are not parameters: how the tables' columns are
+#: read, and the structure of IDL's and CL's algorithms (group, section, point, decision,
+#: where it is implemented, evidence).  With the open points' fields they make the book's
+#: table of open points.
+FIXED_DECISIONS: tuple[dict[str, str], ...] = (
+    dict(group="metric", section="1", point="Reward column",
+         decision="mean of the two robots' undiscounted returns", where="metrics",
+         evidence="[tables] the optimum is 'a bit lower than 20', not 40"),
+    dict(group="metric", section="1", point="Collision column",
+         decision="fraction of episodes with a collision", where="metrics",
+         evidence="[tables] values such as 0.65"),
+    dict(group="metric", section="1", point="Step averaged over",
+         decision="episodes where both arrive without a collision", where="metrics",
+         evidence="[paper] Section V-B"),
+    dict(group="metric", section="1", point="95% interval",
+         decision="mean ± t(0.975, 24) s / sqrt(25)", where="metrics.mean_ci95",
+         evidence="[choice] the usual interval of a mean over 25 runs"),
+    dict(group="idl", section="2", point="Alg. 2 lines 5 and 14 (<= tau vs < tau)",
+         decision="coordinate when xi <= tau and the other robot is perceived; line 14 = "
+                  "'the action came from Q_c'",
+         where="idl_loop", evidence="[choice] the notes' reading of line 14"),
+    dict(group="idl", section="2", point="Alg. 2 lines 15-16",
+         decision="Q_c updated when the action came from Q_c, else Q_i; both bootstrap from "
+                  "max Q_i(s_i')",
+         where="idl_loop", evidence="[paper] Fig. 3"),
+    dict(group="cl", section="4", point="CL itself",
+         decision="a reconstruction (notes, section 4)", where="learners.cl",
+         evidence="[paper] refs. [36], [43] not public"),
 )
-LITERAL = Reading("literal", LITERAL_DYNAMICS)
+
+
+def open_points_table(readings: Sequence[Reading]) -> pd.DataFrame:
+    """One row per open point and fixed decision, group by group: its section, what is open,
+    each reading's value (column = the reading's name), where it is set (``parameter``), the
+    evidence, the study candidates that bear on it, and whether the rule is invented."""
+    rows = []
+    settings = [{(op.group, op.name): (op, v) for op, v in r.settings()} for r in readings]
+    for group in sorted({op.group for op, _ in settings[0].values()} | {
+            d["group"] for d in FIXED_DECISIONS}, key=_group_rank):
+        for fixed in (d for d in FIXED_DECISIONS if d["group"] == group):
+            row = {"group": group, "section": fixed["section"], "point": fixed["point"]}
+            row.update({r.name: fixed["decision"] for r in readings})
+            row.update(parameter=f"fixed ({fixed['where']})", evidence=fixed["evidence"],
+                       study=(), invented=False)
+            rows.append(row)
+        for op, _ in (pair for pair in settings[0].values() if pair[0].group == group):
+            owner = ("DynamicsConfig" if group not in option_groups()
+                     else type(readings[0].options(group)).__name__)
+            row = {"group": group, "section": op.section, "point": op.point}
+            row.update({r.name: str(s[op.group, op.name][1]) for r, s in zip(readings, settings)})
+            row.update(parameter=f"{owner}.{op.name}", evidence=op.evidence, study=op.study,
+                       invented=op.invented)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+LITERAL = Reading("literal")
+LITERAL_DYNAMICS = LITERAL.dynamics
 
 # Chosen by the identification study (`coordlearn identify`): the best-scoring reading of
 # data/identification/readings.csv and, for the maps with reconstructed robot cells, the

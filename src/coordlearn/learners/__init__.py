@@ -1,32 +1,28 @@
-"""The four approaches of Section V-A behind one interface (:class:`base.Approach`).
+"""The learners: the four approaches of Section V-A behind one interface
+(:class:`~coordlearn.learners.base.Approach`), one module each, found through the registry
+(:mod:`.registry`).
 
-``APPROACH_NAMES`` lists them in the order of Tables II and III; :func:`get_approach` builds
-one by name.  CL appears twice, with scanning distance R_1 = 2 (CL1) and R_2 = 4 (CL2).
+Importing this package imports every module of the folder, and each module registers its
+approach(es): IL (:mod:`.il`), CL with scanning distances R_1 = 2 and R_2 = 4 (CL1 and CL2,
+:mod:`.cl`), IDL (:mod:`.idl`) and JSAL (:mod:`.jsal`).  So a new approach is one new file
+here.
 """
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
+
 from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.registry import (ApproachSpec, approach_names, get_approach,
+                                          get_spec, register, specs, unregister)
 
-APPROACH_NAMES: tuple[str, ...] = ("IL", "CL1", "CL2", "IDL", "JSAL")
+#: Modules of this folder that hold shared machinery rather than an approach.
+_NOT_APPROACHES = {"base", "registry", "traces"}
 
+for _module in pkgutil.iter_modules(__path__):
+    if _module.name not in _NOT_APPROACHES and not _module.name.startswith("_"):
+        importlib.import_module(f"{__name__}.{_module.name}")
 
-def get_approach(name: str) -> Approach:
-    """The approach called ``name`` (case-insensitive): IL, CL1, CL2, IDL or JSAL."""
-    key = name.strip().upper()
-    if key == "IL":
-        from coordlearn.learners.il import IL
-        return IL()
-    if key == "JSAL":
-        from coordlearn.learners.jsal import JSAL
-        return JSAL()
-    if key in ("CL1", "CL2"):
-        from coordlearn.learners.cl import CL
-        return CL(variant=int(key[-1]))
-    if key == "IDL":
-        from coordlearn.learners.idl import IDL
-        return IDL()
-    raise KeyError(f"unknown approach {name!r}; choose from {', '.join(APPROACH_NAMES)}")
-
-
-__all__ = ["APPROACH_NAMES", "Approach", "Context", "RunResult", "get_approach"]
+__all__ = ["Approach", "ApproachSpec", "Context", "RunResult", "approach_names",
+           "get_approach", "get_spec", "register", "specs", "unregister"]

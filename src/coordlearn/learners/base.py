@@ -2,20 +2,21 @@
 
 An approach learns for one run (``episodes`` episodes from one seed) and returns the
 per-episode log plus what the tables count.  A new approach is one new module with a
-subclass of :class:`Approach` registered in :mod:`coordlearn.approaches`.
+subclass of :class:`Approach` that registers itself (:func:`coordlearn.learners.registry.register`).
 """
 
 from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from coordlearn.env.domains import Domain
 from coordlearn.env import rng
-from coordlearn.env.dynamics import DynamicsConfig, EpisodeLog, Kernel, kernel_args, ordered_moves
+from coordlearn.env.dynamics import (DynamicsConfig, EpisodeLog, Kernel, World, kernel_args,
+                                     ordered_moves)
 from coordlearn.params import Parameters
 
 
@@ -30,6 +31,9 @@ class RunResult:
         independent_degree: ``(2, N)``, each robot's final independent degree xi per cell
             (IDL), or 1 - [cell is coordinated] (CL); None for IL and JSAL.
         extras: other per-run figures (for example CL's coordinated-region size).
+        tables: what the run learnt: :class:`QTables` for IL and JSAL, the approach's own
+            dataclass for the others (:class:`~coordlearn.learners.idl.IDLTables`,
+            :class:`~coordlearn.learners.cl.CLTables`).
     """
 
     log: EpisodeLog
@@ -38,6 +42,15 @@ class RunResult:
     q_values: float
     independent_degree: np.ndarray | None = None
     extras: dict[str, float] = field(default_factory=dict)
+    tables: Any = field(default=None, repr=False)
+
+
+@dataclass
+class QTables:
+    """A learner's Q values: IL's ``(2, N, 4)`` pair of tables Q_i(s_i, a_i), JSAL's
+    ``(N * N, 16)`` joint table Q(s_1 * N + s_2, a_1 * 4 + a_2)."""
+
+    q: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -48,20 +61,31 @@ class Context:
     params: Parameters
     dynamics: DynamicsConfig
     kernel: Kernel
-    moves: np.ndarray
-    starts: np.ndarray
-    goals: np.ndarray
+    world: World  # the move table in the reading's action order, the start and goal cells
     seed: int
     log: EpisodeLog
-    stream: np.ndarray  # the run's random stream (:mod:`coordlearn.rng`), seeded with seed
+    stream: np.ndarray  # the run's random stream (:mod:`coordlearn.env.rng`), seeded with seed
+
+    @property
+    def moves(self) -> np.ndarray:
+        return self.world.moves
+
+    @property
+    def starts(self) -> np.ndarray:
+        return self.world.starts
+
+    @property
+    def goals(self) -> np.ndarray:
+        return self.world.goals
 
     @classmethod
     def make(cls, domain: Domain, params: Parameters, dynamics: DynamicsConfig, seed: int,
              sampled: np.ndarray) -> "Context":
-        return cls(domain, params, dynamics, kernel_args(params, dynamics),
-                   ordered_moves(domain.moves, dynamics.action_order),
-                   np.array(domain.starts, dtype=np.int64), np.array(domain.goals, dtype=np.int64),
-                   int(seed), EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled),
+        world = World(ordered_moves(domain.moves, dynamics.action_order),
+                      np.array(domain.starts, dtype=np.int64),
+                      np.array(domain.goals, dtype=np.int64))
+        return cls(domain, params, dynamics, kernel_args(params, dynamics), world, int(seed),
+                   EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled),
                    rng.stream(int(seed)))
 
 

@@ -97,16 +97,18 @@ episodes), and the peak is found from a handful of counts.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
-
+from coordlearn.compiled import helper, loop
 from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
-                        epsilon_greedy, greedy, joint_bootstrap, record_step, row_max,
-                        start_episode, td_target)
+                                     epsilon_greedy, greedy, joint_bootstrap, record_step,
+                                     row_max, start_episode, td_target)
 from coordlearn.env import rng
+from coordlearn.open_points import open_point
 from coordlearn.params import check_choices
 from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.registry import register
 
 #: How the centres are read off the off-line collision counts (threshold delta).
 CENTRE_RULES = ("peak", "cover", "mass", "share_total", "share_max")
@@ -140,11 +142,29 @@ class CLOptions:
             action is random with probability epsilon).
     """
 
-    centre_rule: str = "peak"
-    scan_check: bool = True
-    seen_outside: str = "independent"
-    optimistic_bootstrap: bool = False
-    joint_exploration: str = "per_robot"
+    centre_rule: str = open_point(
+        "peak", group="cl", section="4", point="CL's centres of coordinated states",
+        wording="CL's centres follow the {} rule", values=CENTRE_RULES,
+        evidence="[tables] gives HG's c = 3 / 9 in 25 of 25 seeds (cl module)")
+    scan_check: bool = open_point(
+        True, group="cl", section="4", point="CL scans only within R",
+        wording="a CL robot in C {}", values=(True, False),
+        labels={True: "observes its partner only within R", False: "observes it anywhere in C"},
+        evidence="[paper] R is the scanning distance")
+    seen_outside: str = open_point(
+        "independent", group="cl", section="4", point="CL robot that sees its partner outside C",
+        wording="a CL robot that sees its partner outside C acts {}", values=SEEN_OUTSIDE,
+        labels={"independent": "on Q_i", "optimistic": "on the optimistic estimate"},
+        evidence="[paper] the estimate is 'of the unobserved agents'")
+    optimistic_bootstrap: bool = open_point(
+        False, group="cl", section="4", point="CL bootstraps from the optimistic estimate",
+        wording="CL's independent updates bootstrap from the optimistic estimate: {}",
+        values=(False, True), evidence="[choice] off")
+    joint_exploration: str = open_point(
+        "per_robot", group="cl", section="4", point="CL's joint exploration",
+        wording="CL explores {} in coordinated states", values=JOINT_EXPLORATIONS,
+        labels={"per_robot": "per robot", "joint": "on the joint action"},
+        evidence="[choice] as JSAL's per-robot exploration")
 
     def __post_init__(self) -> None:
         check_choices(self, {"centre_rule": CENTRE_RULES, "seen_outside": SEEN_OUTSIDE,
@@ -154,8 +174,7 @@ class CLOptions:
         return replace(self, **changes)
 
 
-@dataclass
-class CLTables:
+class CLTables(NamedTuple):
     """What one CL run learnt and found.
 
     ``q`` (2, N, 4) the local tables Q_i; ``joint`` (N, N, 16) the joint table, entry
@@ -180,10 +199,38 @@ class CLTables:
         return int(self.created.sum())
 
 
+class CLSetup(NamedTuple):
+    """The per-run constants of :func:`cl_loop`: the geometry and the options."""
+
+    dist: np.ndarray  # (N, N) shortest paths in moves (-1: unreachable)
+    n_off: int  # N_off, the off-line episodes
+    delta: float  # the threshold of the centre statistic
+    radius: int  # R, the scanning distance
+    rule: int  # the index of CLOptions.centre_rule in CENTRE_RULES
+    scan_check: bool  # CLOptions.scan_check
+    seen_outside_optimistic: bool  # CLOptions.seen_outside == "optimistic"
+    optimistic_bootstrap: bool  # CLOptions.optimistic_bootstrap
+    joint_explore: bool  # CLOptions.joint_exploration == "joint"
+
+
+class CLScratch(NamedTuple):
+    """Scratch space of :func:`cl_loop` (a compiled loop cannot allocate)."""
+
+    step: StepArrays
+    bcell: np.ndarray  # (2,) the cell each robot's update bootstraps from
+    est: np.ndarray  # (4,) an optimistic estimate
+    members: np.ndarray  # (N,) the cells of C, first n_members of them
+
+    @classmethod
+    def allocate(cls, n_cells: int) -> "CLScratch":
+        return cls(StepArrays.allocate(), np.zeros(2, np.int64), np.zeros(4),
+                   np.zeros(n_cells, np.int64))
+
+
 # --------------------------------------------------------------------------- compiled core
 
 
-@njit(cache=True)
+@helper
 def region_mass(centres, counts, dist, radius):
     """The collisions counted in the cells within radius / 2 of a centre."""
     n = counts.shape[0]
@@ -196,7 +243,7 @@ def region_mass(centres, counts, dist, radius):
     return acc
 
 
-@njit(cache=True)
+@helper
 def find_centres(counts, delta, rule, dist, radius, centres):
     """Mark the centre cells in ``centres`` from the collision ``counts``; return how many.
 
@@ -264,7 +311,7 @@ def find_centres(counts, delta, rule, dist, radius, centres):
     return m
 
 
-@njit(cache=True)
+@helper
 def mark_region(centres, dist, radius, region):
     """C: every cell within radius / 2 grid steps of a centre; return |C|."""
     n = centres.shape[0]
@@ -280,7 +327,7 @@ def mark_region(centres, dist, radius, region):
     return c
 
 
-@njit(cache=True)
+@helper
 def partner_seen(s_i, s_j, region, dist, radius, scan_check):
     """Whether a robot in cell s_i observes its (present) partner in cell s_j: within R grid
     steps (``scan_check``), or else whenever the partner is in C."""
@@ -289,14 +336,14 @@ def partner_seen(s_i, s_j, region, dist, radius, scan_check):
     return region[s_j]
 
 
-@njit(cache=True)
+@helper
 def coordinated_pair(s0, s1, region, dist, radius, scan_check):
     """Whether two present robots in cells s0 and s1 are in a coordinated joint state: both
     in C and observing each other."""
     return region[s0] and region[s1] and partner_seen(s0, s1, region, dist, radius, scan_check)
 
 
-@njit(cache=True)
+@helper
 def uses_estimate(s_i, s_j, region, dist, radius, scan_check, seen_outside_optimistic):
     """Whether robot i in s_i (in C, not coordinated, partner present in s_j) acts on (and,
     with the option, bootstraps from) the optimistic estimate rather than on Q_i."""
@@ -307,7 +354,7 @@ def uses_estimate(s_i, s_j, region, dist, radius, scan_check, seen_outside_optim
     return not partner_seen(s_i, s_j, region, dist, radius, scan_check)
 
 
-@njit(cache=True)
+@helper
 def ensure_joint(s0, s1, q, joint, created):
     """Create the 16 joint entries of (s0, s1) on first use, from Q_1(s0, a1) + Q_2(s1, a2)."""
     if created[s0, s1, 0]:
@@ -318,7 +365,7 @@ def ensure_joint(s0, s1, q, joint, created):
             created[s0, s1, a0 * 4 + a1] = True
 
 
-@njit(cache=True)
+@helper
 def optimistic_row(i, s, members, n_members, joint, created, est):
     """est[a_i] = max over the partner's cells of C (other than s) and its actions of the
     created joint entries with robot i at s; return False when none exists."""
@@ -343,35 +390,36 @@ def optimistic_row(i, s, members, n_members, joint, created, est):
     return found
 
 
-@njit(cache=True)
-def independent_value(i, b, b_other, q, region, dist, radius, scan_check,
-                      seen_outside_optimistic, members, n_members, joint, created,
-                      optimistic_bootstrap, est):
+@helper
+def independent_value(i, b, b_other, tables, setup, members, n_members, est):
     """The value an independent next state b of robot i bootstraps from: max_a Q_i(b, a), or
     (``optimistic_bootstrap``) half the optimistic estimate when robot i would act on it there
     (``b_other`` is the partner's next cell, negative when it is gone)."""
-    if (optimistic_bootstrap and b_other >= 0
-            and uses_estimate(b, b_other, region, dist, radius, scan_check,
-                              seen_outside_optimistic)):
+    q, joint, created, region = tables.q, tables.joint, tables.created, tables.region
+    if (setup.optimistic_bootstrap and b_other >= 0
+            and uses_estimate(b, b_other, region, setup.dist, setup.radius, setup.scan_check,
+                              setup.seen_outside_optimistic)):
         if optimistic_row(i, b, members, n_members, joint, created, est):
             return 0.5 * row_max(est)
     return row_max(q[i, b])
 
 
-@njit(cache=True, _nrt=False)  # no reference counting, as the IL loop (il.py)
-def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radius, rule,
-            scan_check, seen_outside_optimistic, optimistic_bootstrap, joint_explore, returns,
-            collided_log, steps_log, arrival_step, sample_of, traj, q, joint, created, counts,
-            centres, region, arrays, bcell, est, members):
-    """Learn ``episodes`` episodes (the module docstring's steps 1 to 5).
+@loop
+def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
+    """Learn ``episodes`` episodes (the module docstring's steps 1 to 5) into ``log``
+    (:class:`~coordlearn.env.dynamics.LogArrays`).
 
-    ``q`` (2, N, 4), ``joint`` (N, N, 16) and ``created`` (N, N, 16) are the tables;
-    ``counts``, ``centres`` and ``region`` (N,) are filled in place.  Returns the number of
-    centres.  ``arrays`` (:class:`StepArrays`), ``bcell`` (2,), ``est`` (4,) and ``members``
-    (N,) are scratch space.
+    ``tables`` (:class:`CLTables`: the tables, and the collision counts, centres and region,
+    all (N,)) are filled in place; ``setup`` is :class:`CLSetup`, ``scratch``
+    :class:`CLScratch`.  Returns the number of centres.
     """
+    moves, starts, goals = world
+    q, joint, created, counts, centres, region = tables
+    dist, n_off, delta, radius, rule, scan_check, seen_outside_optimistic, \
+        optimistic_bootstrap, joint_explore = setup
+    s_arrays, bcell, est, members = scratch
+    pos, active, act, nxt, rew, reached = s_arrays
     n = moves.shape[0]
-    pos, active, act, nxt, rew, reached = arrays
     n_members = 0
     n_centres = 0
     for s in range(n):
@@ -387,7 +435,7 @@ def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radiu
                     n_members += 1
         if ep == episodes:
             break
-        start_episode(ep, starts, pos, active, sample_of, traj)
+        start_episode(log, ep, starts, s_arrays)
         t = 0
         while t < k.step_cap:
             coord = (active[0] and active[1]
@@ -419,7 +467,7 @@ def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radiu
                             act[i] = epsilon_greedy(est, k.epsilon, k.tie_random, stream)
                         else:
                             act[i] = epsilon_greedy(q[i, pos[i]], k.epsilon, k.tie_random, stream)
-            collided = env_step(moves, goals, pos, active, act, k, nxt, rew, reached)
+            collided = env_step(world, k, s_arrays)
             if collided and ep < n_off:
                 if nxt[0] == nxt[1]:
                     counts[nxt[0]] += 1.0
@@ -428,13 +476,13 @@ def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radiu
                     counts[nxt[1]] += 0.5
             # the state each robot's update bootstraps from, and whether it is coordinated
             for i in range(2):
-                bcell[i] = bootstrap_cell(i, collided, reached, nxt, starts, k) if active[i] \
+                bcell[i] = bootstrap_cell(i, collided, s_arrays, starts, k) if active[i] \
                     else NO_UPDATE
             next_coord = (bcell[0] >= 0 and bcell[1] >= 0
                           and coordinated_pair(bcell[0], bcell[1], region, dist, radius,
                                                scan_check))
             if coord:
-                b = joint_bootstrap(collided, reached, active, nxt, starts, n, k)
+                b = joint_bootstrap(collided, s_arrays, starts, n, k)
                 if b != NO_UPDATE:
                     if next_coord:  # coordinated -> coordinated
                         ensure_joint(bcell[0], bcell[1], q, joint, created)
@@ -446,11 +494,8 @@ def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radiu
                         for i in range(2):
                             nmax = 0.0
                             if bcell[i] >= 0:
-                                nmax = independent_value(i, bcell[i], bcell[1 - i], q, region,
-                                                         dist, radius, scan_check,
-                                                         seen_outside_optimistic, members,
-                                                         n_members, joint, created,
-                                                         optimistic_bootstrap, est)
+                                nmax = independent_value(i, bcell[i], bcell[1 - i], tables,
+                                                         setup, members, n_members, est)
                             target += td_target(rew[i], bcell[i], nmax, k)
                     joint[pos[0], pos[1], ja] += k.alpha * (target - joint[pos[0], pos[1], ja])
             else:
@@ -462,19 +507,17 @@ def cl_loop(moves, starts, goals, dist, k, stream, episodes, n_off, delta, radiu
                         ensure_joint(bcell[0], bcell[1], q, joint, created)
                         nmax = 0.5 * row_max(joint[bcell[0], bcell[1]])
                     elif bcell[i] >= 0:  # independent -> independent
-                        nmax = independent_value(i, bcell[i], bcell[1 - i], q, region, dist,
-                                                 radius, scan_check, seen_outside_optimistic,
-                                                 members, n_members, joint, created,
-                                                 optimistic_bootstrap, est)
+                        nmax = independent_value(i, bcell[i], bcell[1 - i], tables, setup,
+                                                 members, n_members, est)
                     target = td_target(rew[i], bcell[i], nmax, k)
                     q[i, pos[i], act[i]] += k.alpha * (target - q[i, pos[i], act[i]])
-            record_step(ep, t, nxt, active, rew, reached, returns, arrival_step, sample_of, traj)
+            record_step(log, ep, t, s_arrays)
             if collided:
-                collided_log[ep] = True
+                log.collided[ep] = True
             t += 1
-            if advance(pos, active, nxt, reached, collided, starts, k):
+            if advance(s_arrays, collided, starts, k):
                 break
-        steps_log[ep] = t
+        log.steps[ep] = t
     return n_centres
 
 
@@ -494,8 +537,8 @@ class CL(Approach):
     """Coordinated learning with an off-line region (a reconstruction of refs [36], [43]).
 
     ``variant`` 1 uses the scanning distance R_1 (``params.scanning_distance_cl1``), 2 uses
-    R_2 (``params.scanning_distance_cl2``).  After :meth:`run`, ``last_tables`` holds the
-    learnt tables and the region (:class:`CLTables`).
+    R_2 (``params.scanning_distance_cl2``).  The run's result holds the learnt tables and the
+    region (:class:`CLTables`) as ``tables``.
     """
 
     def __init__(self, variant: int = 1, options: CLOptions | None = None) -> None:
@@ -503,7 +546,6 @@ class CL(Approach):
             raise ValueError(f"variant must be 1 or 2, got {variant!r}")
         self.variant = int(variant)
         self.options = options or CLOptions()
-        self.last_tables: CLTables | None = None
 
     @property
     def name(self) -> str:  # type: ignore[override]
@@ -519,27 +561,28 @@ class CL(Approach):
         q = np.full((2, n, 4), ctx.kernel.initial_q)
         joint = np.zeros((n, n, 16))
         created = np.zeros((n, n, 16), dtype=np.bool_)
-        counts = np.zeros(n)
-        centres = np.zeros(n, dtype=np.bool_)
-        region = np.zeros(n, dtype=np.bool_)
-        dist = np.ascontiguousarray(ctx.domain.distances, dtype=np.int64)
+        tables = CLTables(q, joint, created, np.zeros(n), np.zeros(n, dtype=np.bool_),
+                          np.zeros(n, dtype=np.bool_))
+        setup = CLSetup(np.ascontiguousarray(ctx.domain.distances, dtype=np.int64),
+                        int(ctx.params.offline_episodes), float(ctx.params.delta),
+                        self.scanning_distance(ctx.params), CENTRE_RULES.index(opts.centre_rule),
+                        bool(opts.scan_check), opts.seen_outside == "optimistic",
+                        bool(opts.optimistic_bootstrap), opts.joint_exploration == "joint")
         log = ctx.log
-        n_centres = cl_loop(ctx.moves, ctx.starts, ctx.goals, dist, ctx.kernel, ctx.stream,
-                            ctx.params.episodes, int(ctx.params.offline_episodes),
-                            float(ctx.params.delta), self.scanning_distance(ctx.params),
-                            CENTRE_RULES.index(opts.centre_rule), bool(opts.scan_check),
-                            opts.seen_outside == "optimistic", bool(opts.optimistic_bootstrap),
-                            opts.joint_exploration == "joint",
-                            log.returns, log.collided, log.steps, log.arrival_step,
-                            log.sample_of, log.trajectories, q, joint, created, counts,
-                            centres, region, StepArrays.allocate(), np.zeros(2, np.int64),
-                            np.zeros(4), np.zeros(n, np.int64))
-        tables = CLTables(q, joint, created, counts, centres, region)
-        self.last_tables = tables
+        n_centres = cl_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays,
+                            tables, setup, CLScratch.allocate(n))
         c = tables.coordinated_cells
         states, actions, q_values = cl_counts(n, c, tables.joint_entries)
-        degree = np.tile(np.where(region, 0.0, 1.0), (2, 1))
+        degree = np.tile(np.where(tables.region, 0.0, 1.0), (2, 1))
         return RunResult(log, states=states, actions=actions, q_values=q_values,
                          independent_degree=degree,
                          extras={"coordinated_cells": float(c), "centres": float(n_centres),
-                                 "joint_entries": float(tables.joint_entries)})
+                                 "joint_entries": float(tables.joint_entries)},
+                         tables=tables)
+
+
+for _variant, _color in ((1, "#ff7f0e"), (2, "#bcbd22")):
+    register(f"CL{_variant}", lambda options, v=_variant: CL(v, options), options="cl",
+             default_options=CLOptions(), order=20 + _variant, color=_color, in_paper=True,
+             description=f"coordinated learning, scanning distance R_{_variant} "
+                         "(a reconstruction, Section V-A-1c)")

@@ -14,16 +14,19 @@ The open points (``reproduction-notes.md``, section 2) are the fields of :class:
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
-
+from coordlearn.compiled import helper, loop
 from coordlearn.env.domains import Domain
 from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
-                        epsilon_greedy, record_step, row_max, start_episode, td_target)
+                                     epsilon_greedy, record_step, row_max, start_episode,
+                                     td_target)
 from coordlearn.env import rng
+from coordlearn.open_points import open_point
 from coordlearn.params import check_choices
 from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.registry import register
 
 DECAYS = ("gamma_pow_lambda", "gamma_times_lambda")
 NORMALISES = ("collision", "episode")
@@ -54,12 +57,36 @@ class IDLOptions:
             robot acted from (``current``) or the cell it moved into (``next``).
     """
 
-    decay: str = "gamma_pow_lambda"
-    normalise: str = "collision"
-    vision_metric: str = "euclidean"
-    qc_init: str = "initial"
-    trajectory_reset: str = "episode"
-    conflict_cell: str = "current"
+    decay: str = open_point(
+        "gamma_pow_lambda", group="idl", section="2", point="trace decay of eq. (12)",
+        wording="IDL's traces decay by {}", values=DECAYS,
+        labels={"gamma_pow_lambda": "gamma ** lambda", "gamma_times_lambda": "gamma * lambda"},
+        evidence="[paper] printed gamma^lambda = 0.960; gamma lambda = 0.76 is the option")
+    normalise: str = open_point(
+        "collision", group="idl", section="2", point="normalising psi",
+        wording="IDL normalises psi {}", values=NORMALISES,
+        labels={"collision": "at every collision", "episode": "at the end of each episode"},
+        evidence="[paper] Algorithm 3 at every collision; the text says after each episode")
+    vision_metric: str = open_point(
+        "euclidean", group="idl", section="2", point="'agent j is in vision' metric",
+        wording="IDL's robots see each other within R by the {} distance",
+        values=VISION_METRICS, evidence="[choice] the diffusion uses Euclidean distance")
+    qc_init: str = open_point(
+        "initial", group="idl", section="2", point="a new Q_c row starts at",
+        wording="a new Q_c row starts {}", values=QC_INITS,
+        labels={"initial": "at the initial Q value", "copy": "as a copy of Q_i(s_i)"},
+        evidence="[paper] added at the first perception (Alg. 2, line 8); its value is a "
+                 "choice")
+    trajectory_reset: str = open_point(
+        "episode", group="idl", section="2", point="trajectory_list",
+        wording="IDL's trajectory_list is emptied {}", values=TRAJECTORY_RESETS,
+        labels={"episode": "at every episode start", "never": "never (once, at the start)"},
+        evidence="[choice] 'the state trajectory that causes an event'")
+    conflict_cell: str = open_point(
+        "current", group="idl", section="2", point="conflicting state of the diffusion",
+        wording="IDL's diffusion centres on {}", values=CONFLICT_CELLS,
+        labels={"current": "the cell acted from", "next": "the cell moved into"},
+        evidence="[choice] s_i(t), the cell acted from")
 
     def __post_init__(self) -> None:
         check_choices(self, {"decay": DECAYS, "normalise": NORMALISES,
@@ -71,8 +98,7 @@ class IDLOptions:
         return replace(self, **changes)
 
 
-@dataclass
-class IDLTables:
+class IDLTables(NamedTuple):
     """What one IDL run learnt, per robot (first axis).
 
     ``q`` (2, N, 4) the local tables Q_i; ``qc`` (2, N * N, 4) the joint-state tables Q_c,
@@ -91,6 +117,33 @@ class IDLTables:
     def joint_states(self) -> np.ndarray:
         """The number of joint states each robot's Q_c holds."""
         return self.present.sum(axis=1)
+
+
+class IDLSetup(NamedTuple):
+    """The per-run constants of :func:`idl_loop`: the geometry and the options."""
+
+    vision: np.ndarray  # (N, N) the distances that Algorithm 2, line 6 compares with radius
+    radius: float  # R, the perception distance
+    diffusion: np.ndarray  # (N, N) equation (11), :func:`diffusion_matrix`
+    decay: float  # the trace decay of equation (12)
+    normalise_episode: bool  # IDLOptions.normalise == "episode"
+    qc_copy: bool  # IDLOptions.qc_init == "copy"
+    reset_trajectory: bool  # IDLOptions.trajectory_reset == "episode"
+    conflict_next: bool  # IDLOptions.conflict_cell == "next"
+
+
+class IDLScratch(NamedTuple):
+    """Scratch space of :func:`idl_loop` (a compiled loop cannot allocate)."""
+
+    step: StepArrays
+    perceived: np.ndarray  # (2,) whether robot i acts on Q_c in this step
+    js: np.ndarray  # (2,) robot i's joint state s_i * N + s_j
+    in_traj: np.ndarray  # (2, N) trajectory_list as membership flags
+
+    @classmethod
+    def allocate(cls, n_cells: int) -> "IDLScratch":
+        return cls(StepArrays.allocate(), np.zeros(2, np.bool_), np.zeros(2, np.int64),
+                   np.zeros((2, n_cells), np.bool_))
 
 
 def vision_distances(domain: Domain, metric: str) -> np.ndarray:
@@ -116,7 +169,7 @@ def diffusion_matrix(domain: Domain) -> np.ndarray:
     return np.exp(-0.5 * d2) / np.sqrt(2.0 * np.pi)
 
 
-@njit(cache=True)
+@helper
 def normalise_xi(psi, xi):
     """Equation (13) as Algorithm 3, lines 8-10, gives G: xi = 1 - psi / max psi."""
     top = 0.0
@@ -128,7 +181,7 @@ def normalise_xi(psi, xi):
             xi[c] = 1.0 - psi[c] / top
 
 
-@njit(cache=True)
+@helper
 def adjust_degrees(conflict, in_traj, trace, psi, xi, diffusion, decay, normalise_now):
     """Algorithm 3 for one robot after a collision in cell ``conflict``: the eligibility
     traces of equation (12) (lines 5-6), psi of equation (14) (line 7), and, when
@@ -140,24 +193,25 @@ def adjust_degrees(conflict, in_traj, trace, psi, xi, diffusion, decay, normalis
         normalise_xi(psi, xi)
 
 
-@njit(cache=True, _nrt=False)  # no reference counting, as the IL loop (il.py)
-def idl_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
-             arrival_step, sample_of, traj, q, qc, present, xi, trace, psi, vision, radius,
-             diffusion, decay, normalise_episode, qc_copy, reset_trajectory, conflict_next,
-             counts, arrays, perceived, js, in_traj):
-    """Learn ``episodes`` episodes of Algorithm 2 for both robots.
+@loop
+def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
+    """Learn ``episodes`` episodes of Algorithm 2 for both robots into ``log``
+    (:class:`~coordlearn.env.dynamics.LogArrays`).
 
-    ``q`` (2, N, 4), ``qc`` (2, N * N, 4), ``present`` (2, N * N), ``xi``, ``trace``, ``psi``
-    (2, N) are learnt in place; ``vision`` (N, N) holds the distances that line 6 compares
-    with ``radius``; ``diffusion`` is :func:`diffusion_matrix`; ``counts[i]`` collects robot
-    i's (actions taken, actions taken from Q_c).  ``arrays`` (:class:`StepArrays`),
-    ``perceived`` and ``js`` (2,) and ``in_traj`` (2, N) are scratch space.
+    ``tables`` (:class:`IDLTables`) are learnt in place; ``setup`` (:class:`IDLSetup`) holds
+    the geometry and the options; ``counts[i]`` collects robot i's (actions taken, actions
+    taken from Q_c); ``scratch`` is :class:`IDLScratch`.
     """
+    moves, starts, goals = world
+    q, qc, present, xi, trace, psi = tables
+    vision, radius, diffusion, decay, normalise_episode, qc_copy, reset_trajectory, \
+        conflict_next = setup
+    s_arrays, perceived, js, in_traj = scratch
+    pos, active, act, nxt, rew, reached = s_arrays
     n = moves.shape[0]
-    pos, active, act, nxt, rew, reached = arrays
     in_traj[:, :] = False
     for ep in range(episodes):
-        start_episode(ep, starts, pos, active, sample_of, traj)
+        start_episode(log, ep, starts, s_arrays)
         if reset_trajectory:
             in_traj[:, :] = False
         t = 0
@@ -187,11 +241,11 @@ def idl_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, s
                     act[i] = epsilon_greedy(q[i, s], k.epsilon, k.tie_random, stream)  # lines 11-12
                 counts[i, 0] += 1
                 in_traj[i, s] = True  # line 13: only membership is ever asked of the list
-            collided = env_step(moves, goals, pos, active, act, k, nxt, rew, reached)
+            collided = env_step(world, k, s_arrays)
             for i in range(2):
                 if not active[i]:
                     continue
-                b = bootstrap_cell(i, collided, reached, nxt, starts, k)
+                b = bootstrap_cell(i, collided, s_arrays, starts, k)
                 if b != NO_UPDATE:
                     # lines 14-17 (15 for Q_c, 17 for Q_i): both targets bootstrap from
                     # the local table Q_i(s_i')
@@ -206,13 +260,13 @@ def idl_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, s
                     conflict = nxt[i] if conflict_next else pos[i]
                     adjust_degrees(conflict, in_traj[i], trace[i], psi[i], xi[i], diffusion,
                                    decay, not normalise_episode)
-            record_step(ep, t, nxt, active, rew, reached, returns, arrival_step, sample_of, traj)
+            record_step(log, ep, t, s_arrays)
             if collided:
-                collided_log[ep] = True
+                log.collided[ep] = True
             t += 1
-            if advance(pos, active, nxt, reached, collided, starts, k):
+            if advance(s_arrays, collided, starts, k):
                 break
-        steps_log[ep] = t
+        log.steps[ep] = t
         if normalise_episode:
             for i in range(2):
                 normalise_xi(psi[i], xi[i])
@@ -221,14 +275,13 @@ def idl_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, s
 class IDL(Approach):
     """Independent-degree learning: States = N + |Q_c|, Actions = 4, Q values = 4 States.
 
-    After a run, :attr:`last_tables` holds what it learnt (:class:`IDLTables`).
+    The run's result holds what it learnt (:class:`IDLTables`) as ``tables``.
     """
 
     name = "IDL"
 
     def __init__(self, options: IDLOptions | None = None) -> None:
         self.options = options or IDLOptions()
-        self.last_tables: IDLTables | None = None
 
     def _run(self, ctx: Context) -> RunResult:
         o = self.options
@@ -242,19 +295,20 @@ class IDL(Approach):
                            xi=np.ones((2, n)), trace=np.zeros((2, n)), psi=np.zeros((2, n)))
         counts = np.zeros((2, 2), dtype=np.int64)
         log = ctx.log
-        idl_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
-                 log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
-                 log.trajectories, tables.q, tables.qc, tables.present, tables.xi,
-                 tables.trace, tables.psi, vision_distances(ctx.domain, o.vision_metric),
-                 float(ctx.params.perception_distance), diffusion_matrix(ctx.domain),
-                 float(decay), o.normalise == "episode", o.qc_init == "copy",
-                 o.trajectory_reset == "episode", o.conflict_cell == "next", counts,
-                 StepArrays.allocate(), np.zeros(2, np.bool_), np.zeros(2, np.int64),
-                 np.zeros((2, n), np.bool_))
-        self.last_tables = tables
+        setup = IDLSetup(vision_distances(ctx.domain, o.vision_metric),
+                         float(ctx.params.perception_distance), diffusion_matrix(ctx.domain),
+                         float(decay), o.normalise == "episode", o.qc_init == "copy",
+                         o.trajectory_reset == "episode", o.conflict_cell == "next")
+        idl_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, tables,
+                 setup, counts, IDLScratch.allocate(n))
         joint = float(tables.joint_states.mean())
         states = n + joint
         coordinated = float(counts[:, 1].sum() / max(int(counts[:, 0].sum()), 1))
         return RunResult(log, states=states, actions=4, q_values=4 * states,
                          independent_degree=tables.xi.copy(),
-                         extras={"joint_states": joint, "coordinated_fraction": coordinated})
+                         extras={"joint_states": joint, "coordinated_fraction": coordinated},
+                         tables=tables)
+
+
+register("IDL", IDL, options="idl", default_options=IDLOptions(), order=40, color="#2ca02c",
+         in_paper=True, description="independent-degree learning (Section IV, Algorithms 2, 3)")

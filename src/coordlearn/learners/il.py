@@ -7,33 +7,32 @@ own cell, ignoring the other robot entirely.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
-
-from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, bootstrap, epsilon_greedy, record_pair,
-                        record_start, row_max, step_pair, td_target)
+from coordlearn.compiled import loop
+from coordlearn.env.dynamics import (NO_UPDATE, World, advance_pair, bootstrap, epsilon_greedy,
+                                     record_pair, record_start, row_max, step_pair, td_target)
 from coordlearn.learners import traces
-from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.base import Approach, Context, QTables, RunResult
+from coordlearn.learners.registry import register
 
 
-# Compiled without Numba's reference counting (``_nrt=False``): the loop allocates nothing,
-# and the counts Numba would otherwise update atomically for every array handed to an
-# inlined helper (a Q row, the log arrays, the random stream) were most of a step's cost.
-@njit(cache=True, error_model="numpy", _nrt=False)
-def il_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
-            arrival_step, sample_of, traj, q, e, buf, nbuf):
-    """Learn ``episodes`` episodes; ``q`` is the ``(2, N, 4)`` pair of Q-tables.
+@loop
+def il_loop(world, k, stream, episodes, log, q, tr):
+    """Learn ``episodes`` episodes into ``log`` (:class:`~coordlearn.env.dynamics.LogArrays`);
+    ``q`` is the ``(2, N, 4)`` pair of Q-tables.
 
-    ``e``, ``buf``, ``nbuf`` are the Q(lambda) traces (:mod:`coordlearn.traces`), used only
+    ``tr`` holds the Q(lambda) traces (:class:`coordlearn.learners.traces.Traces`), used only
     when ``k.use_trace``.
     """
+    moves, starts, goals = world
+    e, buf, nbuf = tr
     n = moves.shape[0]
     qf = q.reshape(-1)
     # The two robots' choices and updates are written out rather than looped over or put in
     # helpers: Numba then keeps the robots' state in registers, which doubles the speed.
     for ep in range(episodes):
         p0, p1, on0, on1 = starts[0], starts[1], True, True
-        record_start(ep, starts, sample_of, traj)
-        slot = sample_of[ep]
+        record_start(log, ep, starts)
+        slot = log.sample_of[ep]
         if k.use_trace:
             for i in range(2):
                 traces.clear(e, buf, nbuf, i)
@@ -72,16 +71,15 @@ def il_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, st
                         traces.apply(qf, e, buf, nbuf, 1, step, k.trace_decay)
                     else:
                         q[1, p1, a1] += step
-            record_pair(ep, t, n0, n1, on0, on1, r0, r1, g0, g1, returns, arrival_step, slot,
-                        traj)
+            record_pair(log, ep, t, slot, n0, n1, on0, on1, r0, r1, g0, g1)
             if collided:
-                collided_log[ep] = True
+                log.collided[ep] = True
             t += 1
             p0, p1, on0, on1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided,
                                                   starts, k)
             if done:
                 break
-        steps_log[ep] = t
+        log.steps[ep] = t
 
 
 class IL(Approach):
@@ -93,8 +91,10 @@ class IL(Approach):
         n = ctx.domain.n_cells
         q = np.full((2, n, 4), ctx.kernel.initial_q)
         log = ctx.log
-        e, buf, nbuf = traces.allocate(2, q.size if ctx.kernel.use_trace else 1)
-        il_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
-                log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
-                log.trajectories, q, e, buf, nbuf)
-        return RunResult(log, states=n, actions=4, q_values=4 * n)
+        il_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, q,
+                traces.allocate(2, q.size if ctx.kernel.use_trace else 1))
+        return RunResult(log, states=n, actions=4, q_values=4 * n, tables=QTables(q))
+
+
+register("IL", lambda _: IL(), order=10, color="#7f7f7f", in_paper=True,
+         description="independent Q-learners (Section V-A-1a)")

@@ -7,16 +7,16 @@ from the sum of both robots' rewards; each robot executes its part of the joint 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
-
-from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair, record_pair,
-                        record_start, row_max, step_pair, td_target)
+from coordlearn.compiled import helper, loop
+from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair,
+                                     record_pair, record_start, row_max, step_pair, td_target)
 from coordlearn.env import rng
 from coordlearn.learners import traces
-from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.base import Approach, Context, QTables, RunResult
+from coordlearn.learners.registry import register
 
 
-@njit(cache=True)
+@helper
 def jsal_greedy(q_row, on0, on1, k, stream):
     """Greedy joint action a_1 * 4 + a_2; with ``jsal_fixed_arrived`` an arrived robot's part
     is held at action 0 and only the other robot's four entries compete."""
@@ -27,7 +27,7 @@ def jsal_greedy(q_row, on0, on1, k, stream):
     return greedy(q_row[0:4], k.tie_random, stream)
 
 
-@njit(cache=True)
+@helper
 def jsal_max(q_row, next0, next1, k):
     """max_a' Q(s', a') over the joint actions the policy can take in s' under
     ``jsal_fixed_arrived``: with one robot arrived, only the four with its part at 0."""
@@ -38,22 +38,23 @@ def jsal_max(q_row, next0, next1, k):
     return row_max(q_row[0:4])
 
 
-# Compiled without reference counting, as the IL loop (il.py says why).
-@njit(cache=True, error_model="numpy", _nrt=False)
-def jsal_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, steps_log,
-              arrival_step, sample_of, traj, q, e, buf, nbuf, vmax):
-    """Learn ``episodes`` episodes; ``q`` is the ``(N * N, 16)`` joint Q-table.
+@loop
+def jsal_loop(world, k, stream, episodes, log, q, tr, vmax):
+    """Learn ``episodes`` episodes into ``log`` (:class:`~coordlearn.env.dynamics.LogArrays`);
+    ``q`` is the ``(N * N, 16)`` joint Q-table.
 
-    ``e``, ``buf``, ``nbuf`` are the Q(lambda) traces (:mod:`coordlearn.traces`), used only
+    ``tr`` holds the Q(lambda) traces (:class:`coordlearn.learners.traces.Traces`), used only
     when ``k.use_trace``.  ``vmax[js]`` caches max_a Q(js, a) for the one-step update (the
     maximum over 16 entries is much of a step's work); it is exact, not an approximation.
     """
+    moves, starts, goals = world
+    e, buf, nbuf = tr
     n = moves.shape[0]
     qf = q.reshape(-1)
     for ep in range(episodes):
         p0, p1, on0, on1 = starts[0], starts[1], True, True
-        record_start(ep, starts, sample_of, traj)
-        slot = sample_of[ep]
+        record_start(log, ep, starts)
+        slot = log.sample_of[ep]
         if k.use_trace:
             traces.clear(e, buf, nbuf, 0)
         t = 0
@@ -98,16 +99,15 @@ def jsal_loop(moves, starts, goals, k, stream, episodes, returns, collided_log, 
                         vmax[js] = q[js, ja]
                     elif old == vmax[js]:  # the maximum went down: look again
                         vmax[js] = row_max(q[js])
-            record_pair(ep, t, n0, n1, on0, on1, r0, r1, g0, g1, returns, arrival_step, slot,
-                        traj)
+            record_pair(log, ep, t, slot, n0, n1, on0, on1, r0, r1, g0, g1)
             if collided:
-                collided_log[ep] = True
+                log.collided[ep] = True
             t += 1
             p0, p1, on0, on1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided,
                                                   starts, k)
             if done:
                 break
-        steps_log[ep] = t
+        log.steps[ep] = t
 
 
 class JSAL(Approach):
@@ -119,8 +119,12 @@ class JSAL(Approach):
         n = ctx.domain.n_cells
         q = np.full((n * n, 16), ctx.kernel.initial_q)
         log = ctx.log
-        e, buf, nbuf = traces.allocate(1, q.size if ctx.kernel.use_trace else 1)
-        jsal_loop(ctx.moves, ctx.starts, ctx.goals, ctx.kernel, ctx.stream, ctx.params.episodes,
-                  log.returns, log.collided, log.steps, log.arrival_step, log.sample_of,
-                  log.trajectories, q, e, buf, nbuf, np.full(n * n, ctx.kernel.initial_q))
-        return RunResult(log, states=n * n, actions=16, q_values=16 * n * n)
+        jsal_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, q,
+                  traces.allocate(1, q.size if ctx.kernel.use_trace else 1),
+                  np.full(n * n, ctx.kernel.initial_q))
+        return RunResult(log, states=n * n, actions=16, q_values=16 * n * n, tables=QTables(q))
+
+
+# The joint table has N^2 rows: on the large maps JSAL's runs are the longest.
+register("JSAL", lambda _: JSAL(), order=50, color="#9467bd", in_paper=True,
+         cost=lambda n: float(n * n), description="joint-state-action learning (Section V-A-1b)")

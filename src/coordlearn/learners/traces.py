@@ -11,21 +11,33 @@ size of JSAL's joint table.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
-from numba import njit
+
+from coordlearn.compiled import helper
 
 #: Longest trace list: (0.95 * 0.8) ** 40 < 1e-4, and one entry joins per step.
 TRACE_LENGTH = 64
 TRACE_FLOOR = 1e-4
 
 
-def allocate(n_lists: int, table_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Traces ``e`` (n_lists, table_size), lists ``buf`` (n_lists, TRACE_LENGTH), lengths."""
-    return (np.zeros((n_lists, table_size)), np.zeros((n_lists, TRACE_LENGTH), dtype=np.int64),
-            np.zeros(n_lists, dtype=np.int64))
+class Traces(NamedTuple):
+    """The traces of ``n_lists`` learners over a Q table of ``table_size`` entries."""
+
+    e: np.ndarray  # (n_lists, table_size) the trace of every entry
+    buf: np.ndarray  # (n_lists, TRACE_LENGTH) the entries still traced
+    nbuf: np.ndarray  # (n_lists,) how many
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+def allocate(n_lists: int, table_size: int) -> Traces:
+    """Empty traces (allocated outside the compiled loop, which cannot allocate)."""
+    return Traces(np.zeros((n_lists, table_size)),
+                  np.zeros((n_lists, TRACE_LENGTH), dtype=np.int64),
+                  np.zeros(n_lists, dtype=np.int64))
+
+
+@helper
 def clear(e, buf, nbuf, i):
     """Cut every trace of list i (after an exploratory action, or at an episode's start)."""
     for j in range(nbuf[i]):
@@ -33,7 +45,7 @@ def clear(e, buf, nbuf, i):
     nbuf[i] = 0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def visit(e, buf, nbuf, i, idx):
     """Replacing trace: entry ``idx`` (a flat index into the Q table) gets trace 1."""
     if e[i, idx] == 0.0:
@@ -42,7 +54,7 @@ def visit(e, buf, nbuf, i, idx):
     e[i, idx] = 1.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@helper
 def apply(q_flat, e, buf, nbuf, i, step, decay):
     """Q += step * e over the traced entries, then e *= decay (dropping the tiny ones)."""
     m = 0

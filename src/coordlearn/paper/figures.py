@@ -22,15 +22,14 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 
+from coordlearn.learners import approach_names, get_spec
 from coordlearn.paper import plotting
 from coordlearn.paper.compare import READING_NAMES, load_degrees, results_dir
 from coordlearn.env.domains import SMALL_DOMAINS
 from coordlearn.experiment.readings import get_reading
 
-#: The approaches in the order of the paper's tables, and a colour for each.
-APPROACHES = ("IL", "CL1", "CL2", "IDL", "JSAL")
-APPROACH_COLORS = {"IL": "#7f7f7f", "CL1": "#ff7f0e", "CL2": "#bcbd22", "IDL": "#2ca02c",
-                   "JSAL": "#9467bd"}
+#: The paper's five approaches, in the order of Tables II and III (from the registry).
+APPROACHES = approach_names(paper_only=True)
 #: Episodes at which :func:`fig5`'s table reads the curves.
 CHECKPOINTS = (500, 1000, 2000, 5000, 10000)
 #: HG's doorway, (row, column).
@@ -47,6 +46,11 @@ def _cell_name(domain, s: int) -> str:
 
 
 # --------------------------------------------------------------------------- Fig. 5
+
+
+def approach_color(name: str) -> str:
+    """The colour of a registered approach in every figure."""
+    return get_spec(name).color
 
 
 def load_curves(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
@@ -78,7 +82,7 @@ def fig5(domains: Sequence[str] = SMALL_DOMAINS, readings: Sequence[str] = READI
                 c = curves[(curves["domain"] == dom) & (curves["approach"] == a)].sort_values("episode")
                 if c.empty:
                     continue
-                ax.plot(c["episode"], c["reward"], color=APPROACH_COLORS.get(a), lw=1.0,
+                ax.plot(c["episode"], c["reward"], color=approach_color(a), lw=1.0,
                         label=a)
                 row = {"reading": reading, "domain": dom, "approach": a}
                 for e in checkpoints:
@@ -150,7 +154,7 @@ def fig6(reading: str = "identified", approaches: Sequence[str] = ("IL", "CL1", 
         shade[area] = 0.0
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PendingDeprecationWarning)
-            plotting.draw_domain(ax, dom, values=shade, cmap="Greys", vmin=0.0, vmax=4.0,
+            plotting.draw_domain(ax, dom, heat=plotting.Heat(shade, "Greys", 0.0, 4.0),
                                  title=f"({letters[k]}) {a}")
         for robot in (1, 2):
             c = counts[counts["robot"] == robot].nlargest(top, "count")
@@ -230,9 +234,8 @@ def fig7(readings: Sequence[str] = READING_NAMES, domains: Sequence[str] = SMALL
             vals[t["cell"].to_numpy()] = t["dependence"].to_numpy()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PendingDeprecationWarning)
-                m = plotting.draw_domain(axes[i, j], dom, values=vals, cmap="viridis",
-                                         vmin=0.0, vmax=vmax, annotate=True, value_fmt="{:.2f}",
-                                         show_robots=False,
+                heat = plotting.Heat(vals, "viridis", 0.0, vmax, annotate=True, fmt="{:.2f}")
+                m = plotting.draw_domain(axes[i, j], dom, heat=heat, show_robots=False,
                                          title=f"({letters[j]}) {d}, {reading}")
             mappable = m if m is not None else mappable
     if mappable is not None:
@@ -254,5 +257,5 @@ def top_cells(table: pd.DataFrame, k: int = 3) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-__all__ = ["APPROACHES", "APPROACH_COLORS", "CHECKPOINTS", "HG_DOORWAY", "fig5", "fig6",
+__all__ = ["APPROACHES", "approach_color", "CHECKPOINTS", "HG_DOORWAY", "fig5", "fig6",
            "fig7", "load_curves", "load_transitions", "top_cells", "transition_counts"]

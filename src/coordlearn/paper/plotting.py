@@ -12,6 +12,7 @@ action arrows (a learnt policy) and cell paths (sampled trajectories, Fig. 6).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import matplotlib
@@ -143,10 +144,28 @@ def _cell_label_size(ax: Axes, domain: Domain) -> float:
     return float(np.clip(min(w_in, h_in) * 72 * 0.42, 4.0, 12.0))
 
 
-def draw_domain(ax: Axes, domain: Domain, *, values: Sequence[float] | np.ndarray | None = None,
-                cmap: str = "viridis", vmin: float | None = None, vmax: float | None = None,
-                colorbar: bool = False, colorbar_label: str = "",
-                annotate: bool = False, value_fmt: str = "{:.2f}",
+@dataclass(frozen=True)
+class Heat:
+    """A per-cell heat map for :func:`draw_domain`.
+
+    Attributes:
+        values: per-cell values (length N, NaN for none).
+        cmap, vmin, vmax: colour map and range (default: the finite values' range).
+        colorbar: add a colour bar next to the axes, labelled ``label``.
+        annotate: write each cell's value in the cell (``fmt``).
+    """
+
+    values: Sequence[float] | np.ndarray
+    cmap: str = "viridis"
+    vmin: float | None = None
+    vmax: float | None = None
+    colorbar: bool = False
+    label: str = ""
+    annotate: bool = False
+    fmt: str = "{:.2f}"
+
+
+def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
                 arrows: Sequence[int] | np.ndarray | None = None,
                 paths: Iterable[Sequence[int]] | None = None,
                 path_colors: Sequence[str] | None = None,
@@ -156,11 +175,8 @@ def draw_domain(ax: Axes, domain: Domain, *, values: Sequence[float] | np.ndarra
 
     Args:
         ax: the axes to draw on (its aspect is set equal, row 0 at the top).
-        domain: a :class:`coordlearn.domains.Domain`.
-        values: optional per-cell values (length N, NaN for none) drawn as a heat map.
-        cmap, vmin, vmax: colour map and range of the heat map.
-        colorbar: add a colour bar next to ``ax`` (with ``colorbar_label``).
-        annotate: write each cell's value in the cell (``value_fmt``).
+        domain: a :class:`coordlearn.env.domains.Domain`.
+        heat: an optional per-cell heat map (:class:`Heat`).
         arrows: optional per-cell action index (0..3 in N, E, S, W order; -1 for none),
             drawn as an arrow from the cell's centre.
         paths: optional sequences of cells, each drawn as a polyline of arrows.
@@ -186,27 +202,27 @@ def draw_domain(ax: Axes, domain: Domain, *, values: Sequence[float] | np.ndarra
     # Free cells: white, or coloured by value.
     cells = [Rectangle((c, r), 1, 1) for r, c in domain.coords]
     mappable = None
-    if values is not None:
-        vals = np.asarray(values, dtype=float)
+    if heat is not None:
+        vals = np.asarray(heat.values, dtype=float)
         if vals.shape != (n,):
             raise ValueError(f"values must have length {n} (one per free cell), got {vals.shape}")
         finite = vals[np.isfinite(vals)]
-        lo = vmin if vmin is not None else (float(finite.min()) if finite.size else 0.0)
-        hi = vmax if vmax is not None else (float(finite.max()) if finite.size else 1.0)
+        lo = heat.vmin if heat.vmin is not None else (float(finite.min()) if finite.size else 0.0)
+        hi = heat.vmax if heat.vmax is not None else (float(finite.max()) if finite.size else 1.0)
         if hi <= lo:
             hi = lo + 1.0
-        mappable = PatchCollection(cells, cmap=cmap, norm=Normalize(lo, hi),
+        mappable = PatchCollection(cells, cmap=heat.cmap, norm=Normalize(lo, hi),
                                    edgecolor=GRID_COLOR, linewidth=0.5, zorder=1)
         mappable.set_array(np.ma.masked_invalid(vals))
         mappable.cmap.set_bad("#eeeeee")
         ax.add_collection(mappable)
-        if colorbar:
-            ax.get_figure().colorbar(mappable, ax=ax, shrink=0.8, label=colorbar_label)
-        if annotate:
+        if heat.colorbar:
+            ax.get_figure().colorbar(mappable, ax=ax, shrink=0.8, label=heat.label)
+        if heat.annotate:
             for s, (r, c) in enumerate(domain.coords):
                 if np.isfinite(vals[s]):
                     shade = mappable.norm(vals[s])
-                    ax.text(c + 0.5, r + 0.5, value_fmt.format(vals[s]), ha="center",
+                    ax.text(c + 0.5, r + 0.5, heat.fmt.format(vals[s]), ha="center",
                             va="center", fontsize=size * 0.8, zorder=4,
                             color="white" if shade < 0.5 else "black")
     else:
@@ -473,7 +489,7 @@ def plot_lemma_check(holds: pd.DataFrame, fails: pd.DataFrame, counterexample,
     return fig
 
 
-__all__ = ["ACTIONS", "ROBOT_COLORS", "draw_domain", "draw_domains", "draw_mdp", "md_table",
+__all__ = ["ACTIONS", "ROBOT_COLORS", "Heat", "draw_domain", "draw_domains", "draw_mdp", "md_table",
            "new_figure", "plot_lemma_check", "setup", "thin_walls"]
 
 
