@@ -34,11 +34,10 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import oracle  # noqa: E402
-
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL  # noqa: E402
 from coordlearn.learners.il import IL  # noqa: E402
 from coordlearn.learners.jsal import JSAL  # noqa: E402
 from coordlearn.params import Parameters  # noqa: E402
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL  # noqa: E402
 
 DOMAINS = ("HG", "TR", "CMU")
 READINGS = (IDENTIFIED, LITERAL)
@@ -58,8 +57,9 @@ def params_for(episodes: int) -> Parameters:
     return Parameters(episodes=episodes, averaged_episodes=min(2000, episodes - 1))
 
 
-def time_compiled(approach, domain, dynamics, episodes: int, runs: int,
-                  repeat: int) -> tuple[int, float]:
+def time_compiled(
+    approach, domain, dynamics, episodes: int, runs: int, repeat: int
+) -> tuple[int, float]:
     """Total steps and seconds of ``runs`` runs (seeds 1..runs), each the fastest of
     ``repeat`` timings."""
     params = params_for(episodes)
@@ -92,22 +92,38 @@ def rate(steps: int, seconds: float) -> float:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--episodes", type=int, default=10_000,
-                    help="episodes per compiled run (default 10000, the paper's N)")
+    ap.add_argument(
+        "--episodes",
+        type=int,
+        default=10_000,
+        help="episodes per compiled run (default 10000, the paper's N)",
+    )
     ap.add_argument("--runs", type=int, default=3, help="runs (seeds) per cell (default 3)")
-    ap.add_argument("--repeat", type=int, default=3,
-                    help="timings per compiled run, the fastest kept (default 3)")
-    ap.add_argument("--oracle-episodes", type=int, default=200,
-                    help="episodes per oracle run (default 200; plain Python is slow)")
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        help="timings per compiled run, the fastest kept (default 3)",
+    )
+    ap.add_argument(
+        "--oracle-episodes",
+        type=int,
+        default=200,
+        help="episodes per oracle run (default 200; plain Python is slow)",
+    )
     args = ap.parse_args(argv)
     if args.episodes < 2 or args.runs < 1 or args.repeat < 1 or args.oracle_episodes < 1:
         ap.error("need --episodes >= 2 and --runs, --repeat, --oracle-episodes >= 1")
 
     where = pin_to_one_core()
-    print(f"coordlearn benchmark: {args.runs} run(s) per cell, {args.episodes} episodes per "
-          f"compiled run (fastest of {args.repeat}), {args.oracle_episodes} per oracle run")
-    print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-          f"{platform.machine()}, {where}")
+    print(
+        f"coordlearn benchmark: {args.runs} run(s) per cell, {args.episodes} episodes per "
+        f"compiled run (fastest of {args.repeat}), {args.oracle_episodes} per oracle run"
+    )
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
+        f"{platform.machine()}, {where}"
+    )
 
     approaches = {"IL": IL(), "JSAL": JSAL()}
     t0 = time.perf_counter()
@@ -117,32 +133,43 @@ def main(argv: list[str] | None = None) -> None:
     print(f"warm-up (compilation / cache load): {time.perf_counter() - t0:.2f} s")
     print()
 
-    header = (f"{'reading':<10} {'map':<4} {'IL steps/s':>12} {'JSAL steps/s':>13} "
-              f"{'oracle IL st/s':>15} {'IL/oracle':>10} {'IL steps':>11} {'JSAL steps':>11} "
-              f"{'oracle steps':>12}")
+    header = (
+        f"{'reading':<10} {'map':<4} {'IL steps/s':>12} {'JSAL steps/s':>13} "
+        f"{'oracle IL st/s':>15} {'IL/oracle':>10} {'IL steps':>11} {'JSAL steps':>11} "
+        f"{'oracle steps':>12}"
+    )
     print(header)
     print("-" * len(header))
     slowest = {"IL": float("inf"), "JSAL": float("inf")}
     for reading in READINGS:
         for name in DOMAINS:
             domain = reading.domain(name)
-            il_steps, il_s = time_compiled(approaches["IL"], domain, reading.dynamics,
-                                           args.episodes, args.runs, args.repeat)
-            js_steps, js_s = time_compiled(approaches["JSAL"], domain, reading.dynamics,
-                                           args.episodes, args.runs, args.repeat)
-            or_steps, or_s = time_oracle(domain, reading.dynamics, args.oracle_episodes,
-                                         args.runs)
-            il_rate, js_rate, or_rate = rate(il_steps, il_s), rate(js_steps, js_s), rate(or_steps, or_s)
-            print(f"{reading.name:<10} {name:<4} {il_rate:>12,.0f} {js_rate:>13,.0f} "
-                  f"{or_rate:>15,.0f} {il_rate / or_rate:>9,.0f}x {il_steps:>11,} "
-                  f"{js_steps:>11,} {or_steps:>12,}")
+            il_steps, il_s = time_compiled(
+                approaches["IL"], domain, reading.dynamics, args.episodes, args.runs, args.repeat
+            )
+            js_steps, js_s = time_compiled(
+                approaches["JSAL"], domain, reading.dynamics, args.episodes, args.runs, args.repeat
+            )
+            or_steps, or_s = time_oracle(domain, reading.dynamics, args.oracle_episodes, args.runs)
+            il_rate, js_rate, or_rate = (
+                rate(il_steps, il_s),
+                rate(js_steps, js_s),
+                rate(or_steps, or_s),
+            )
+            print(
+                f"{reading.name:<10} {name:<4} {il_rate:>12,.0f} {js_rate:>13,.0f} "
+                f"{or_rate:>15,.0f} {il_rate / or_rate:>9,.0f}x {il_steps:>11,} "
+                f"{js_steps:>11,} {or_steps:>12,}"
+            )
             slowest["IL"] = min(slowest["IL"], il_rate)
             slowest["JSAL"] = min(slowest["JSAL"], js_rate)
     print()
     for name, value in slowest.items():
         verdict = "meets" if value >= TARGET else "misses"
-        print(f"slowest {name} cell: {value / 1e6:.1f} M steps/s ({verdict} the target of "
-              f"{TARGET / 1e6:.0f} M steps/s on one core)")
+        print(
+            f"slowest {name} cell: {value / 1e6:.1f} M steps/s ({verdict} the target of "
+            f"{TARGET / 1e6:.0f} M steps/s on one core)"
+        )
 
 
 if __name__ == "__main__":

@@ -50,7 +50,9 @@ def chapters(names: list[str] | None = None) -> list[Path]:
     if names:
         missing = set(names) - {p.stem for p in found}
         if missing:
-            raise SystemExit(f"sync_notebooks: no notebook chapter named {', '.join(sorted(missing))}")
+            raise SystemExit(
+                f"sync_notebooks: no notebook chapter named {', '.join(sorted(missing))}"
+            )
     return found
 
 
@@ -65,22 +67,30 @@ def to_notebook(md: Path) -> nbformat.NotebookNode:
 
 def execute(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     """Run every cell in a fresh kernel, with the repository root as working directory."""
-    client = NotebookClient(nb, timeout=TIMEOUT, kernel_name=KERNEL, allow_errors=False,
-                            record_timing=False, resources={"metadata": {"path": str(ROOT)}})
+    client = NotebookClient(
+        nb,
+        timeout=TIMEOUT,
+        kernel_name=KERNEL,
+        allow_errors=False,
+        record_timing=False,
+        resources={"metadata": {"path": str(ROOT)}},
+    )
     client.execute()
     return nb
 
 
 def same_cells(a: nbformat.NotebookNode, b: nbformat.NotebookNode) -> bool:
-    return ([(c.cell_type, c.source) for c in a.cells]
-            == [(c.cell_type, c.source) for c in b.cells])
+    return [(c.cell_type, c.source) for c in a.cells] == [(c.cell_type, c.source) for c in b.cells]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("names", nargs="*", help="chapter names (default: all), e.g. 02_mdps")
-    parser.add_argument("--check", action="store_true",
-                        help="do not write; exit 1 if a twin is missing or its cells differ")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="do not write; exit 1 if a twin is missing or its cells differ",
+    )
     args = parser.parse_args(argv)
 
     # Build matplotlib's font cache here, before any kernel starts, so that a first run on a
@@ -103,8 +113,11 @@ def main(argv: list[str] | None = None) -> int:
         tmp = target.with_suffix(".ipynb.tmp")
         nbformat.write(nb, tmp)
         tmp.replace(target)
-        print(f"{md.relative_to(ROOT)} -> {target.relative_to(ROOT)}: executed in "
-              f"{time.perf_counter() - start:.1f} s", flush=True)
+        print(
+            f"{md.relative_to(ROOT)} -> {target.relative_to(ROOT)}: executed in "
+            f"{time.perf_counter() - start:.1f} s",
+            flush=True,
+        )
     return 1 if stale else 0
 
 

@@ -28,15 +28,15 @@ from coordlearn.env.domains import Domain
 from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.params import Parameters
 
-TERMINAL = -1   # the update target is the reward alone
+TERMINAL = -1  # the update target is the reward alone
 NO_UPDATE = -2  # the update is skipped
 
 
 @dataclass(frozen=True)
 class Step:
-    nxt: tuple[int, int]         # the cell each robot ends in (before any reset)
-    rew: tuple[float, float]     # the environment reward of each robot
-    reached: tuple[bool, bool]   # whether the robot entered its goal in this step
+    nxt: tuple[int, int]  # the cell each robot ends in (before any reset)
+    rew: tuple[float, float]  # the environment reward of each robot
+    reached: tuple[bool, bool]  # whether the robot entered its goal in this step
     collided: bool
 
 
@@ -53,9 +53,11 @@ def step(moves, goals, pos, active, act, cfg: DynamicsConfig, params: Parameters
         for i, j in ((0, 1), (1, 0)):
             if active[i] and not active[j] and nxt[i] == pos[j]:
                 nxt[i] = pos[i]
-    collided = bool(active[0] and active[1] and (
-        nxt[0] == nxt[1]
-        or (cfg.swap_is_collision and nxt[0] == pos[1] and nxt[1] == pos[0])))
+    collided = bool(
+        active[0]
+        and active[1]
+        and (nxt[0] == nxt[1] or (cfg.swap_is_collision and nxt[0] == pos[1] and nxt[1] == pos[0]))
+    )
     rew, reached = [0.0, 0.0], [False, False]
     for i in (0, 1):
         if not active[i]:
@@ -84,13 +86,18 @@ def advance(pos, active, s: Step, starts, cfg: DynamicsConfig):
 def bootstrap(i: int, s: Step, starts, cfg: DynamicsConfig) -> int:
     """The cell robot i's Q update bootstraps from, or TERMINAL / NO_UPDATE."""
     if s.collided:
-        return {"terminal": TERMINAL, "bootstrap_start": starts[i],
-                "bootstrap_next": s.nxt[i], "none": NO_UPDATE}[cfg.collision_update]
+        return {
+            "terminal": TERMINAL,
+            "bootstrap_start": starts[i],
+            "bootstrap_next": s.nxt[i],
+            "none": NO_UPDATE,
+        }[cfg.collision_update]
     return TERMINAL if s.reached[i] else s.nxt[i]
 
 
-def target(reward: float, boot: int, next_max: float, cfg: DynamicsConfig,
-           params: Parameters) -> float:
+def target(
+    reward: float, boot: int, next_max: float, cfg: DynamicsConfig, params: Parameters
+) -> float:
     """Equation (2): r - move_cost + gamma max_a' Q(s', a') (no bootstrap when terminal)."""
     value = reward - cfg.move_cost
     if boot >= 0:
@@ -138,11 +145,11 @@ def epsilon_greedy(row, epsilon: float, tie_break: str, rng) -> int:
 
 @dataclass
 class ILResult:
-    q: list            # q[i][s][a], in the action order of the config
-    returns: list      # per episode, (return of robot 1, return of robot 2)
-    collided: list     # per episode, bool
-    steps: list        # per episode, the number of steps taken
-    arrival: list      # per episode, (arrival step of robot 1, of robot 2), -1 if not
+    q: list  # q[i][s][a], in the action order of the config
+    returns: list  # per episode, (return of robot 1, return of robot 2)
+    collided: list  # per episode, bool
+    steps: list  # per episode, the number of steps taken
+    arrival: list  # per episode, (arrival step of robot 1, of robot 2), -1 if not
 
 
 def il(domain: Domain, params: Parameters, cfg: DynamicsConfig, episodes: int, rng) -> ILResult:
@@ -157,8 +164,10 @@ def il(domain: Domain, params: Parameters, cfg: DynamicsConfig, episodes: int, r
         pos, active = list(starts), [True, True]
         ret, arrival, hit, t = [0.0, 0.0], [-1, -1], False, 0
         while t < cfg.step_cap:
-            act = [epsilon_greedy(q[i][pos[i]], params.epsilon, cfg.tie_break, rng)
-                   if active[i] else 0 for i in (0, 1)]
+            act = [
+                epsilon_greedy(q[i][pos[i]], params.epsilon, cfg.tie_break, rng) if active[i] else 0
+                for i in (0, 1)
+            ]
             s = step(moves, goals, pos, active, act, cfg, params)
             for i in (0, 1):
                 if not active[i]:

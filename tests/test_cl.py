@@ -5,23 +5,30 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordlearn.learners import get_approach
-from coordlearn.learners.cl import (CENTRE_RULES, CL, CLOptions, cl_counts, find_centres,
-                                      mark_region)
-from coordlearn.learners.il import IL
 from coordlearn.env.domains import load_domain
-from coordlearn.params import Parameters
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.learners import get_approach
+from coordlearn.learners.cl import CENTRE_RULES, CL, CLOptions, cl_counts, find_centres, mark_region
+from coordlearn.learners.il import IL
+from coordlearn.params import Parameters
 
 # region detection needs only the off-line phase (N_off = 1,000 episodes)
 PARAMS = Parameters().replace(episodes=1500, averaged_episodes=100)
 SEEDS = (0, 1, 2, 3)
 
 
-def run(domain_name, variant, seed, dynamics=IDENTIFIED.dynamics, options=None,
-        params=PARAMS, sampled=None):
-    result = CL(variant, options).run(IDENTIFIED.domain(domain_name), params, dynamics, seed,
-                                      sampled=sampled)
+def run(
+    domain_name,
+    variant,
+    seed,
+    dynamics=IDENTIFIED.dynamics,
+    options=None,
+    params=PARAMS,
+    sampled=None,
+):
+    result = CL(variant, options).run(
+        IDENTIFIED.domain(domain_name), params, dynamics, seed, sampled=sampled
+    )
     return result.tables, result
 
 
@@ -63,8 +70,9 @@ def test_hg_region_is_the_doorway_neighbourhood(seed):
         assert result.states == n - c + c * c / 2
         assert result.q_values == 4 * (n - c) + tables.created.sum() / 2
         assert result.actions == pytest.approx(result.q_values / result.states)
-        np.testing.assert_array_equal(result.independent_degree,
-                                      np.tile(np.where(tables.region, 0.0, 1.0), (2, 1)))
+        np.testing.assert_array_equal(
+            result.independent_degree, np.tile(np.where(tables.region, 0.0, 1.0), (2, 1))
+        )
 
 
 def test_hg_region_sizes_match_the_tables_for_the_paper_states_count():
@@ -86,9 +94,12 @@ def test_tr_two_opposite_doorways_give_the_tables_region_sizes():
         np.testing.assert_array_equal(region, within(tr, doors, 4))
 
 
-@pytest.mark.xfail(strict=True, reason="on this TR map the off-line IL collisions cluster at "
-                   "one junction per run, so no centre rule finds two opposite doorways "
-                   "(c = 5 / 10 instead of the tables' 6 / 16); see the module docstring")
+@pytest.mark.xfail(
+    strict=True,
+    reason="on this TR map the off-line IL collisions cluster at "
+    "one junction per run, so no centre rule finds two opposite doorways "
+    "(c = 5 / 10 instead of the tables' 6 / 16); see the module docstring",
+)
 def test_tr_region_sizes_from_the_collision_statistics():
     for seed in SEEDS[:3]:
         sizes = tuple(run("TR", v, seed)[1].extras["coordinated_cells"] for v in (1, 2))
@@ -116,8 +127,7 @@ def test_offline_phase_is_il_and_counts_every_collision():
     il = IL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=3)
     learnt, cl = run("HG", 1, seed=3)
     for name in ("returns", "collided", "steps", "arrival_step"):
-        np.testing.assert_array_equal(getattr(cl.log, name)[:n_off],
-                                      getattr(il.log, name)[:n_off])
+        np.testing.assert_array_equal(getattr(cl.log, name)[:n_off], getattr(il.log, name)[:n_off])
     assert not np.array_equal(cl.log.returns[n_off:], il.log.returns[n_off:])
     # a collision ends the episode, so one collision per colliding off-line episode
     assert learnt.collisions.sum() == il.log.collided[:n_off].sum() > 0
@@ -127,7 +137,7 @@ def test_swap_collisions_are_split_between_the_two_cells():
     learnt, result = run("HG", 1, seed=0, dynamics=LITERAL.dynamics)
     counts = learnt.collisions
     assert LITERAL.dynamics.swap_is_collision
-    assert counts.sum() == result.log.collided[:PARAMS.offline_episodes].sum()
+    assert counts.sum() == result.log.collided[: PARAMS.offline_episodes].sum()
     assert np.any(counts % 1 == 0.5)
 
 
@@ -174,10 +184,15 @@ def test_same_seed_is_bitwise_identical():
     assert not np.array_equal(a.log.returns, c.log.returns)
 
 
-@pytest.mark.parametrize("options", [CLOptions(joint_exploration="joint"),
-                                     CLOptions(seen_outside="optimistic"),
-                                     CLOptions(optimistic_bootstrap=True),
-                                     CLOptions(scan_check=False)])
+@pytest.mark.parametrize(
+    "options",
+    [
+        CLOptions(joint_exploration="joint"),
+        CLOptions(seen_outside="optimistic"),
+        CLOptions(optimistic_bootstrap=True),
+        CLOptions(scan_check=False),
+    ],
+)
 def test_options_run_and_keep_the_offline_phase(options):
     base_learnt, base = run("TR", 1, seed=4)
     learnt, other = run("TR", 1, seed=4, options=options)
@@ -199,9 +214,13 @@ def test_centre_rules_on_synthetic_counts():
     idx = np.arange(n)
     dist = np.abs(idx[:, None] - idx[None, :]).astype(np.int64)
     counts = np.array([0.0, 0.0, 10.0, 70.0, 12.0, 0.0, 8.0])  # total 100
-    expected = {"peak": [3], "mass": [2, 3, 4, 6], "share_total": [2, 3, 4, 6],
-                "share_max": [2, 3, 4, 6],
-                "cover": [3, 5]}  # 3 covers 92%; 5 and 6 both add the 8 (tie: lower index)
+    expected = {
+        "peak": [3],
+        "mass": [2, 3, 4, 6],
+        "share_total": [2, 3, 4, 6],
+        "share_max": [2, 3, 4, 6],
+        "cover": [3, 5],
+    }  # 3 covers 92%; 5 and 6 both add the 8 (tie: lower index)
     for rule, cells in expected.items():
         centres = np.zeros(n, dtype=np.bool_)
         m = find_centres(counts, 0.95, CENTRE_RULES.index(rule), dist, 2, centres)

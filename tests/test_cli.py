@@ -12,8 +12,9 @@ from coordlearn.cli import main
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "coordlearn.cli", *args],
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "coordlearn.cli", *args], capture_output=True, text=True
+    )
 
 
 def test_show_prints_map_and_provenance(capsys):
@@ -24,12 +25,36 @@ def test_show_prints_map_and_provenance(capsys):
 
 def test_run_writes_the_five_files(tmp_path, capsys):
     out = tmp_path / "o"
-    code = main(["run", "--domain", "TTG", "--approach", "il", "--runs", "2", "--episodes",
-                 "300", "--window", "100", "--curve-bin", "50", "--out", str(out)])
+    code = main(
+        [
+            "run",
+            "--domain",
+            "TTG",
+            "--approach",
+            "il",
+            "--runs",
+            "2",
+            "--episodes",
+            "300",
+            "--window",
+            "100",
+            "--curve-bin",
+            "50",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["summary.csv", "runs.csv", "curves.csv", "independent_degrees.csv", "trajectories.csv",
-         "transitions.csv"])
+        [
+            "summary.csv",
+            "runs.csv",
+            "curves.csv",
+            "independent_degrees.csv",
+            "trajectories.csv",
+            "transitions.csv",
+        ]
+    )
     summary = pd.read_csv(out / "summary.csv")
     assert summary[["domain", "approach"]].values.tolist() == [["TTG", "IL"]]
     assert len(pd.read_csv(out / "curves.csv")) == 300 // 50
@@ -37,19 +62,27 @@ def test_run_writes_the_five_files(tmp_path, capsys):
     assert str(out) in err  # says where it writes
 
 
-@pytest.mark.parametrize("args, message", [
-    (["run", "--domain", "XYZ", "--approach", "IL"], "unknown domain 'XYZ'"),
-    (["run", "--domain", "HG", "--approach", "QL"], "unknown approach 'QL'"),
-    (["run", "--domain", "HG", "--approach", "IL", "--runs", "1"], "runs must be at least 2"),
-    (["run", "--domain", "HG", "--approach", "IL", "--episodes", "2000"],
-     "must be above the averaging window"),
-    (["run", "--domain", "HG", "--approach", "IL", "--alpha", "0"], "alpha must lie in (0, 1]"),
-    (["run", "--domain", "HG", "--approach", "IL", "--alpha", "1.5"], "alpha must lie in (0, 1]"),
-    (["run", "--domain", "HG", "--approach", "IL", "--jobs", "0"], "--jobs must be at least 1"),
-    (["reproduce", "--domains", "HG,XX"], "unknown domain 'XX'"),
-    (["run", "--domain", "HG"], "the following arguments are required"),
-    (["run", "--domain", "HG", "--approach", "IL", "--runs", "x"], "invalid int value"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "--domain", "XYZ", "--approach", "IL"], "unknown domain 'XYZ'"),
+        (["run", "--domain", "HG", "--approach", "QL"], "unknown approach 'QL'"),
+        (["run", "--domain", "HG", "--approach", "IL", "--runs", "1"], "runs must be at least 2"),
+        (
+            ["run", "--domain", "HG", "--approach", "IL", "--episodes", "2000"],
+            "must be above the averaging window",
+        ),
+        (["run", "--domain", "HG", "--approach", "IL", "--alpha", "0"], "alpha must lie in (0, 1]"),
+        (
+            ["run", "--domain", "HG", "--approach", "IL", "--alpha", "1.5"],
+            "alpha must lie in (0, 1]",
+        ),
+        (["run", "--domain", "HG", "--approach", "IL", "--jobs", "0"], "--jobs must be at least 1"),
+        (["reproduce", "--domains", "HG,XX"], "unknown domain 'XX'"),
+        (["run", "--domain", "HG"], "the following arguments are required"),
+        (["run", "--domain", "HG", "--approach", "IL", "--runs", "x"], "invalid int value"),
+    ],
+)
 def test_bad_arguments_give_one_line_and_status_2(args, message, tmp_path):
     if "--out" not in args and args[0] in ("run", "reproduce") and "required" not in message:
         args = args + ["--out", str(tmp_path / "o")]
@@ -64,8 +97,21 @@ def test_bad_arguments_give_one_line_and_status_2(args, message, tmp_path):
 def test_unwritable_output_folder(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    res = run_cli("run", "--domain", "HG", "--approach", "IL", "--runs", "2", "--episodes",
-                  "300", "--window", "100", "--out", str(blocker / "sub"))
+    res = run_cli(
+        "run",
+        "--domain",
+        "HG",
+        "--approach",
+        "IL",
+        "--runs",
+        "2",
+        "--episodes",
+        "300",
+        "--window",
+        "100",
+        "--out",
+        str(blocker / "sub"),
+    )
     assert res.returncode == 2
     assert res.stderr.strip().startswith("coordlearn: error: cannot write to the output folder")
     assert len(res.stderr.strip().splitlines()) == 1
@@ -73,11 +119,16 @@ def test_unwritable_output_folder(tmp_path):
 
 def test_malformed_map_is_one_line(tmp_path, monkeypatch):
     bad = tmp_path / "hg.txt"
-    bad.write_text("name: HG\ntitle: t\nfigure: f\ncells: 3\ngoals: marked\nsource: s\n"
-                   "confidence: c\n\n+-+-+\n|1 2|\n+-+-+\n")
-    res = subprocess.run([sys.executable, "-m", "coordlearn.cli", "show", "HG"],
-                         capture_output=True, text=True,
-                         env={**__import__("os").environ, "COORDLEARN_MAPS": str(tmp_path)})
+    bad.write_text(
+        "name: HG\ntitle: t\nfigure: f\ncells: 3\ngoals: marked\nsource: s\n"
+        "confidence: c\n\n+-+-+\n|1 2|\n+-+-+\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-m", "coordlearn.cli", "show", "HG"],
+        capture_output=True,
+        text=True,
+        env={**__import__("os").environ, "COORDLEARN_MAPS": str(tmp_path)},
+    )
     assert res.returncode == 2
     line = res.stderr.strip()
     assert line.startswith("coordlearn: error: ") and "hg.txt:" in line and "cells" in line

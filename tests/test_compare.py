@@ -5,10 +5,17 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from coordlearn.paper.compare import (CLAIMS, claim_counts, claims_report, conflict_cells,
-                                      evaluate_claims, get_claim, side_by_side)
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.compare import (
+    CLAIMS,
+    claim_counts,
+    claims_report,
+    conflict_cells,
+    evaluate_claims,
+    get_claim,
+    side_by_side,
+)
 
 
 def test_every_table_claim_holds_on_the_papers_own_numbers():
@@ -22,8 +29,9 @@ def test_a_claim_fails_when_the_numbers_contradict_it():
     paper = paper_tables().copy()
     paper.loc[(paper.domain == "CMU") & (paper.approach == "JSAL"), "reward"] = 17.5
     paper.loc[(paper.domain == "HG") & (paper.approach == "IDL"), "reward"] = -1.0
-    table = evaluate_claims({"changed": paper}, {"changed": pd.DataFrame()}
-                            ).set_index("claim")["changed"]
+    table = evaluate_claims({"changed": paper}, {"changed": pd.DataFrame()}).set_index("claim")[
+        "changed"
+    ]
     assert table[get_claim("jsal_degrades_cmu").text] == "fails"
     assert table[get_claim("idl_beats_il").text] == "fails"
     assert table[get_claim("idl_q_share").text] == "holds"
@@ -40,8 +48,17 @@ def test_claims_have_unique_keys_and_are_found_by_key():
 def test_conflict_cells_of_hg_are_the_doorway_row():
     hg = load_domain("HG")
     cells = {tuple(hg.coords[c]) for c in conflict_cells("HG")}
-    assert (2, 2) in cells and cells <= {(2, 0), (2, 1), (2, 2), (2, 3), (2, 4), (1, 1), (3, 3),
-                                         (1, 3), (3, 1)}
+    assert (2, 2) in cells and cells <= {
+        (2, 0),
+        (2, 1),
+        (2, 2),
+        (2, 3),
+        (2, 4),
+        (1, 1),
+        (3, 3),
+        (1, 3),
+        (3, 1),
+    }
 
 
 def test_side_by_side_puts_paper_and_ours_in_one_row():
@@ -71,9 +88,19 @@ def test_the_committed_readings_are_judged_and_explained():
 
     names = ("literal", "identified")
     table = claims_report({n: load_summary(n) for n in names}, {n: load_degrees(n) for n in names})
-    assert list(table.columns) == ["claim", "where", "criterion", "paper", "paper_numbers",
-                                   "literal", "literal_numbers", "identified",
-                                   "identified_numbers", "literal_why", "identified_why"]
+    assert list(table.columns) == [
+        "claim",
+        "where",
+        "criterion",
+        "paper",
+        "paper_numbers",
+        "literal",
+        "literal_numbers",
+        "identified",
+        "identified_numbers",
+        "literal_why",
+        "identified_why",
+    ]
     assert set(table[["literal", "identified"]].to_numpy().ravel()) <= {"holds", "fails"}
     assert not table[["literal_why", "identified_why"]].isin(["", "no IDL degrees"]).any().any()
 
@@ -85,4 +112,3 @@ def test_headline_has_the_papers_rewards():
     assert len(table) == 9
     assert table.loc["HG", "IL paper"] == 0.16 and table.loc["CMU", "JSAL paper"] == -9.96
     assert (table["IDL paper"] == table["IDL ours"]).all()
-

@@ -8,17 +8,27 @@ import os
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from hypothesis.control import event
 from hypothesis.errors import InvalidArgument
-from hypothesis import strategies as st
 
 import oracle
 from coordlearn.env import rng
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import (COLLISION_UPDATES, DynamicsConfig, StepArrays, World,
-                                     advance, bootstrap_cell,
-                                 env_step, epsilon_greedy, greedy, kernel_args, ordered_moves,
-                                 td_target)
+from coordlearn.env.dynamics import (
+    COLLISION_UPDATES,
+    DynamicsConfig,
+    StepArrays,
+    World,
+    advance,
+    bootstrap_cell,
+    env_step,
+    epsilon_greedy,
+    greedy,
+    kernel_args,
+    ordered_moves,
+    td_target,
+)
 from coordlearn.params import Parameters
 
 PARAMS = Parameters()
@@ -27,8 +37,11 @@ N, E, S, W = range(4)  # the default action order NESW
 
 #: More examples for a thorough search: COORDLEARN_EXAMPLES=5000 pytest tests/test_dynamics.py
 EXAMPLES = int(os.environ.get("COORDLEARN_EXAMPLES", "150"))
-SETTINGS = settings(deadline=None, max_examples=EXAMPLES,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+SETTINGS = settings(
+    deadline=None,
+    max_examples=EXAMPLES,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 
 configs = st.builds(
     DynamicsConfig,
@@ -47,9 +60,11 @@ class Compiled:
 
     def __init__(self, domain, cfg):
         self.k = kernel_args(PARAMS, cfg)
-        self.world = World(ordered_moves(domain.moves, cfg.action_order),
-                           np.array(domain.starts, dtype=np.int64),
-                           np.array(domain.goals, dtype=np.int64))
+        self.world = World(
+            ordered_moves(domain.moves, cfg.action_order),
+            np.array(domain.starts, dtype=np.int64),
+            np.array(domain.goals, dtype=np.int64),
+        )
         self.starts = self.world.starts
 
     @staticmethod
@@ -63,12 +78,19 @@ class Compiled:
     def step(self, pos, active, act):
         a = self.arrays(pos, active, act)
         collided = env_step(self.world, self.k, a)
-        return oracle.Step((int(a.nxt[0]), int(a.nxt[1])), (float(a.rew[0]), float(a.rew[1])),
-                           (bool(a.reached[0]), bool(a.reached[1])), bool(collided))
+        return oracle.Step(
+            (int(a.nxt[0]), int(a.nxt[1])),
+            (float(a.rew[0]), float(a.rew[1])),
+            (bool(a.reached[0]), bool(a.reached[1])),
+            bool(collided),
+        )
 
     def bootstrap(self, i, s: oracle.Step):
-        return int(bootstrap_cell(i, s.collided, self.arrays((0, 0), (True, True), s=s),
-                                  self.starts, self.k))
+        return int(
+            bootstrap_cell(
+                i, s.collided, self.arrays((0, 0), (True, True), s=s), self.starts, self.k
+            )
+        )
 
     def advance(self, pos, active, s: oracle.Step):
         a = self.arrays(pos, active, s=s)
@@ -94,8 +116,11 @@ def check_step(domain, cfg, comp, pos, active, act, next_max):
         note("collision")
     if any(want.reached):
         note("arrival")
-    if not cfg.arrived_leaves and active[0] != active[1] and any(
-            active[i] and moves[pos[i]][act[i]] == pos[1 - i] for i in (0, 1)):
+    if (
+        not cfg.arrived_leaves
+        and active[0] != active[1]
+        and any(active[i] and moves[pos[i]][act[i]] == pos[1 - i] for i in (0, 1))
+    ):
         note("bounced off an arrived robot")
     for i in (0, 1):
         if active[i]:
@@ -125,8 +150,9 @@ def states(draw):
             cells |= {int(m) for c in cells for m in domain.moves[c]}
         return cells
 
-    active = list(draw(st.sampled_from([(True, True)] * 3 + [(True, False), (False, True),
-                                                              (False, False)])))
+    active = list(
+        draw(st.sampled_from([(True, True)] * 3 + [(True, False), (False, True), (False, False)]))
+    )
     pos = [None if active[i] else domain.goals[i] for i in (0, 1)]
     for i in (0, 1):
         if not active[i]:
@@ -160,8 +186,12 @@ def toward_goal(domain, moves, cell, goal):
 
 
 @SETTINGS
-@given(name=st.sampled_from(DOMAIN_NAMES), cfg=configs, data=st.data(),
-       plan=st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=1, max_size=80))
+@given(
+    name=st.sampled_from(DOMAIN_NAMES),
+    cfg=configs,
+    data=st.data(),
+    plan=st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=1, max_size=80),
+)
 def test_whole_episode_agrees_with_oracle(name, cfg, data, plan):
     """Random action sequences from the start cells (or other start cells) to the episode's end.
 
@@ -182,8 +212,10 @@ def test_whole_episode_agrees_with_oracle(name, cfg, data, plan):
     total, arrival, hit, t, done = [0.0, 0.0], [-1, -1], False, 0, False
     while t < cfg.step_cap and not done:
         codes = plan[t % len(plan)]
-        act = [c if c < 4 else toward_goal(domain, moves, pos[i], domain.goals[i])
-               for i, c in enumerate(codes)]
+        act = [
+            c if c < 4 else toward_goal(domain, moves, pos[i], domain.goals[i])
+            for i, c in enumerate(codes)
+        ]
         s, (new_pos, new_active, done) = check_step(domain, cfg, comp, pos, active, act, 1.0)
         for i in (0, 1):
             if active[i]:
@@ -256,8 +288,9 @@ def test_reaching_the_goal():
     assert s.nxt[0] == HG.goals[0] and s.rew[0] == 0.0 and not s.reached[0]
     assert new_pos2[0] == HG.goals[0] and new_active2 == [False, True]
     # the second arrival ends the episode
-    s, (_, new_active3, done) = run_step(HG, LITERAL_LIKE, [HG.goals[0], HG.cell(3, 0)],
-                                         [False, True], [N, S])
+    s, (_, new_active3, done) = run_step(
+        HG, LITERAL_LIKE, [HG.goals[0], HG.cell(3, 0)], [False, True], [N, S]
+    )
     assert s.rew == (0.0, 20.0) and new_active3 == [False, False] and done
 
 
@@ -276,8 +309,9 @@ def test_swap(swap):
 def test_ttg_shared_goal_arrived_robot_leaves():
     cfg = LITERAL_LIKE.replace(arrived_leaves=True)
     g = TTG.goals[0]
-    s, (pos, active, done) = run_step(TTG, cfg, [TTG.cell(2, 1), TTG.cell(2, 2)],
-                                      [True, True], [W, W])
+    s, (pos, active, done) = run_step(
+        TTG, cfg, [TTG.cell(2, 1), TTG.cell(2, 2)], [True, True], [W, W]
+    )
     assert s.reached == (True, False) and s.rew == (20.0, 0.0) and not s.collided
     assert pos == [g, TTG.cell(2, 1)] and active == [False, True] and not done
     s, (pos, active, done) = run_step(TTG, cfg, pos, active, [E, W])
@@ -288,8 +322,9 @@ def test_ttg_shared_goal_arrived_robot_leaves():
 def test_ttg_shared_goal_arrived_robot_stays_and_bounces():
     cfg = LITERAL_LIKE.replace(arrived_leaves=False)
     g = TTG.goals[0]
-    s, (pos, active, done) = run_step(TTG, cfg, [TTG.cell(2, 1), TTG.cell(2, 2)],
-                                      [True, True], [W, W])
+    s, (pos, active, done) = run_step(
+        TTG, cfg, [TTG.cell(2, 1), TTG.cell(2, 2)], [True, True], [W, W]
+    )
     assert s.reached == (True, False) and pos == [g, TTG.cell(2, 1)] and active == [False, True]
     for _ in range(3):  # the second robot can never finish: it is bounced like off a wall
         s, (pos, active, done) = run_step(TTG, cfg, pos, active, [N, W])
@@ -310,8 +345,12 @@ def test_thin_wall_bump_in_the_tunnel_then_collision():
 
 def test_bootstrap_codes():
     pos = [HG.cell(2, 1), HG.cell(2, 3)]
-    expected = {"terminal": oracle.TERMINAL, "bootstrap_start": HG.starts[0],
-                "bootstrap_next": HG.cell(2, 2), "none": oracle.NO_UPDATE}
+    expected = {
+        "terminal": oracle.TERMINAL,
+        "bootstrap_start": HG.starts[0],
+        "bootstrap_next": HG.cell(2, 2),
+        "none": oracle.NO_UPDATE,
+    }
     for mode, cell in expected.items():
         cfg = LITERAL_LIKE.replace(collision_update=mode)
         comp = Compiled(HG, cfg)
@@ -376,6 +415,8 @@ def test_epsilon_greedy_explores_at_rate_epsilon():
     counts = np.bincount(picks[picks != 1], minlength=4)[[0, 2, 3]]
     assert (counts > 0.25 * 0.075 * 20000).all()
     stream = rng.stream(5)
-    uniform = np.bincount([epsilon_greedy(row, 1.0, False, stream) for _ in range(4000)], minlength=4)
+    uniform = np.bincount(
+        [epsilon_greedy(row, 1.0, False, stream) for _ in range(4000)], minlength=4
+    )
     assert (np.abs(uniform - 1000) < 150).all()
     assert {epsilon_greedy(row, 0.0, True, stream) for _ in range(200)} == {1}

@@ -2,13 +2,12 @@
 
 import numpy as np
 import pandas as pd
-
-from coordlearn.experiment.reporting import transitions_frame
 import pytest
 
+from coordlearn.env.domains import SMALL_DOMAINS, load_domain
+from coordlearn.experiment.reporting import transitions_frame
 from coordlearn.paper import figures
 from coordlearn.paper.compare import load_summary, results_dir
-from coordlearn.env.domains import SMALL_DOMAINS, load_domain
 
 READINGS = [r for r in ("literal", "identified") if (results_dir(r) / "summary.csv").exists()]
 pytestmark = pytest.mark.skipif(not READINGS, reason="no committed results")
@@ -35,7 +34,7 @@ def test_fig5_last_2000_matches_the_summary(fig5_table):
         t = fig5_table[fig5_table["reading"] == reading]
         for row in t.itertuples():
             want = summary.loc[(row.domain, row.approach), "reward"]
-            assert getattr(row, "_9") == pytest.approx(want, abs=0.01)
+            assert row._9 == pytest.approx(want, abs=0.01)
 
 
 def test_fig5_rewards_are_possible(fig5_table):
@@ -48,10 +47,17 @@ def test_fig5_rewards_are_possible(fig5_table):
 def test_transition_counts_on_a_tiny_trajectory():
     dom = load_domain("HG")
     a, b, c = dom.cell(2, 1), dom.cell(2, 2), dom.cell(2, 3)
-    traj = pd.DataFrame({
-        "domain": "HG", "approach": "IL",
-        "run": [0, 0, 0, 0, 0, 0], "episode": [1, 1, 1, 2, 2, 2], "t": [0, 1, 2, 0, 1, 2],
-        "robot1_cell": [a, b, b, a, b, b], "robot2_cell": [c, c, b, c, c, c]})
+    traj = pd.DataFrame(
+        {
+            "domain": "HG",
+            "approach": "IL",
+            "run": [0, 0, 0, 0, 0, 0],
+            "episode": [1, 1, 1, 2, 2, 2],
+            "t": [0, 1, 2, 0, 1, 2],
+            "robot1_cell": [a, b, b, a, b, b],
+            "robot2_cell": [c, c, b, c, c, c],
+        }
+    )
     moves = transitions_frame(traj)
     assert (moves["episodes"] == 2).all()
     counts = figures.transition_counts(moves, np.array([a, b, c]))

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coordlearn.env.domains import load_domain
+from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 from coordlearn.learners import get_approach
 from coordlearn.learners.idl import IDL, IDLOptions, vision_distances
-from coordlearn.env.domains import load_domain
 from coordlearn.params import Parameters
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 
 PARAMS = Parameters().replace(episodes=3000, averaged_episodes=500)
 
@@ -53,14 +53,16 @@ def test_xi_starts_at_one_before_the_first_collision(hg):
     # stopping a run just before its first collision replays the same random stream without
     # any collision; pick the first seed whose first collision comes late enough to do so
     for seed in range(50):
-        full = IDL().run(hg, PARAMS.replace(episodes=50, averaged_episodes=1),
-                      LITERAL.dynamics, seed=seed)
+        full = IDL().run(
+            hg, PARAMS.replace(episodes=50, averaged_episodes=1), LITERAL.dynamics, seed=seed
+        )
         first = int(np.argmax(full.log.collided))
         if first >= 2:
             break
     assert full.log.collided[first] and first >= 2
-    early = IDL().run(hg, PARAMS.replace(episodes=first, averaged_episodes=1),
-                      LITERAL.dynamics, seed=seed)
+    early = IDL().run(
+        hg, PARAMS.replace(episodes=first, averaged_episodes=1), LITERAL.dynamics, seed=seed
+    )
     assert not early.log.collided.any()
     np.testing.assert_array_equal(early.independent_degree, 1.0)
     # xi = 1 never passes line 5 (tau < 1), so no joint state was ever perceived
@@ -102,11 +104,15 @@ def test_counts(hg_run):
     assert 0 < joint.max() < n * n
 
 
-@pytest.mark.parametrize("metric, radius", [("euclidean", 2.0), ("manhattan", 1.0),
-                                            ("chebyshev", 1.0), ("path", 2.0)])
+@pytest.mark.parametrize(
+    "metric, radius", [("euclidean", 2.0), ("manhattan", 1.0), ("chebyshev", 1.0), ("path", 2.0)]
+)
 def test_joint_states_lie_within_perception_distance(hg, metric, radius):
-    tables = IDL(IDLOptions(vision_metric=metric)).run(
-        hg, PARAMS.replace(perception_distance=radius), IDENTIFIED.dynamics, seed=2).tables
+    tables = (
+        IDL(IDLOptions(vision_metric=metric))
+        .run(hg, PARAMS.replace(perception_distance=radius), IDENTIFIED.dynamics, seed=2)
+        .tables
+    )
     dist = vision_distances(hg, metric)
     n = hg.n_cells
     for i in range(2):
@@ -119,8 +125,7 @@ def test_joint_states_lie_within_perception_distance(hg, metric, radius):
 
 def test_decay_option_changes_results(hg):
     base = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=4)
-    other = IDL(IDLOptions(decay="gamma_times_lambda")).run(hg, PARAMS, IDENTIFIED.dynamics,
-                                                            seed=4)
+    other = IDL(IDLOptions(decay="gamma_times_lambda")).run(hg, PARAMS, IDENTIFIED.dynamics, seed=4)
     assert not np.array_equal(base.independent_degree, other.independent_degree)
 
 

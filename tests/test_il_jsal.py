@@ -7,22 +7,30 @@ import numpy as np
 import pytest
 
 import oracle
-from coordlearn.learners.il import IL
-from coordlearn.learners.jsal import JSAL
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.env.dynamics import ordered_moves
-from coordlearn.params import Parameters
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.learners.il import IL
+from coordlearn.learners.jsal import JSAL
+from coordlearn.params import Parameters
 
 PARAMS = Parameters()
-LOG_FIELDS = ("returns", "collided", "steps", "arrival_step", "sampled", "sample_of",
-              "trajectories")
+LOG_FIELDS = (
+    "returns",
+    "collided",
+    "steps",
+    "arrival_step",
+    "sampled",
+    "sample_of",
+    "trajectories",
+)
 
 
 def learn(approach, domain, cfg, seed, episodes, params=PARAMS):
     """Run ``approach`` through its public ``run``; return its learned Q array and its log."""
-    params = params.replace(episodes=episodes,
-                            averaged_episodes=min(params.averaged_episodes, episodes - 1))
+    params = params.replace(
+        episodes=episodes, averaged_episodes=min(params.averaged_episodes, episodes - 1)
+    )
     result = approach.run(domain, params, cfg, seed=seed)
     return result.tables.q, result.log
 
@@ -48,8 +56,7 @@ def test_il_robot_alone_learns_its_shortest_path(reading):
     the two robots never meet, so each learns alone.  After learning, following argmax Q
     from the start takes exactly the shortest-path number of moves."""
     cmu = load_domain("CMU")
-    d = cmu.with_starts((cmu.cell(0, 3), cmu.cell(4, 30)),
-                        goals=(cmu.cell(2, 9), cmu.cell(6, 28)))
+    d = cmu.with_starts((cmu.cell(0, 3), cmu.cell(4, 30)), goals=(cmu.cell(2, 9), cmu.cell(6, 28)))
     cfg = reading.dynamics
     moves = ordered_moves(d.moves, cfg.action_order)
     for seed in (1, 2, 3):
@@ -104,10 +111,13 @@ def test_jsal_greedy_joint_policy_on_hg_is_collision_free(seed):
     assert log.collided[-2000:].mean() < 0.2  # exploration only
 
 
-@pytest.mark.parametrize("arrived", [
-    "free",
-    "fixed",
-])
+@pytest.mark.parametrize(
+    "arrived",
+    [
+        "free",
+        "fixed",
+    ],
+)
 def test_jsal_second_robot_finishes_after_the_first_arrived(arrived):
     """HG, IDENTIFIED dynamics (per-robot exploration) with optimistic initial values (30,
     above any return): once the optimism has been learned away, both robots arrive in most
@@ -166,15 +176,26 @@ def test_same_seed_same_log_different_seed_different_log(approach, reading):
 
 
 @pytest.mark.parametrize("name", ["HG", "TTG", "ISR"])
-@pytest.mark.parametrize("cfg", [
-    LITERAL.dynamics.replace(tie_break="first", initial_q=1.0, step_cap=300),
-    IDENTIFIED.dynamics.replace(tie_break="first", action_order="ESWN", step_cap=300),
-    IDENTIFIED.dynamics.replace(tie_break="first", collision_ends_episode=False,
-                                arrived_leaves=False, swap_is_collision=True, move_cost=0.1,
-                                collision_update="bootstrap_start", step_cap=200),
-    LITERAL.dynamics.replace(tie_break="first", initial_q=3.0, collision_update="none",
-                             step_cap=200),
-], ids=["literal-q1", "identified-ESWN", "reset-stay-cost", "no-collision-update"])
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        LITERAL.dynamics.replace(tie_break="first", initial_q=1.0, step_cap=300),
+        IDENTIFIED.dynamics.replace(tie_break="first", action_order="ESWN", step_cap=300),
+        IDENTIFIED.dynamics.replace(
+            tie_break="first",
+            collision_ends_episode=False,
+            arrived_leaves=False,
+            swap_is_collision=True,
+            move_cost=0.1,
+            collision_update="bootstrap_start",
+            step_cap=200,
+        ),
+        LITERAL.dynamics.replace(
+            tie_break="first", initial_q=3.0, collision_update="none", step_cap=200
+        ),
+    ],
+    ids=["literal-q1", "identified-ESWN", "reset-stay-cost", "no-collision-update"],
+)
 def test_deterministic_il_matches_oracle_exactly(name, cfg):
     """With epsilon = 0 and first-index ties IL draws no random number at all: the compiled
     loop and the oracle must produce the same Q tables and the same per-episode log.  (With
@@ -194,8 +215,11 @@ def test_deterministic_il_matches_oracle_exactly(name, cfg):
 
 def last_window_stats(returns, collided, steps, window=500):
     """Mean per-robot return, collision fraction and mean episode length of the last episodes."""
-    return (float(np.mean(returns[-window:])), float(np.mean(collided[-window:])),
-            float(np.mean(steps[-window:])))
+    return (
+        float(np.mean(returns[-window:])),
+        float(np.mean(collided[-window:])),
+        float(np.mean(steps[-window:])),
+    )
 
 
 def test_compiled_il_agrees_with_oracle_statistically():
@@ -213,14 +237,18 @@ def test_compiled_il_agrees_with_oracle_statistically():
     d = load_domain("TTG")
     cfg = IDENTIFIED.dynamics
     episodes, seeds = 2000, range(5)
-    compiled = np.array([last_window_stats(log.returns, log.collided, log.steps)
-                         for log in (learn(IL(), d, cfg, 1000 + s, episodes)[1]
-                                     for s in seeds)])
+    compiled = np.array(
+        [
+            last_window_stats(log.returns, log.collided, log.steps)
+            for log in (learn(IL(), d, cfg, 1000 + s, episodes)[1] for s in seeds)
+        ]
+    )
     plain = []
     for s in seeds:
         ref = oracle.il(d, PARAMS, cfg, episodes, oracle.uniforms(2000 + s))
-        plain.append(last_window_stats(np.array(ref.returns), np.array(ref.collided),
-                                       np.array(ref.steps)))
+        plain.append(
+            last_window_stats(np.array(ref.returns), np.array(ref.collided), np.array(ref.steps))
+        )
     plain = np.array(plain)
     diff = np.abs(compiled.mean(axis=0) - plain.mean(axis=0))
     tolerance = 4 * np.array([0.68, 0.023, 0.19]) * np.sqrt(2 / 5)

@@ -5,9 +5,18 @@ import math
 import numpy as np
 import pytest
 
-from coordlearn.paper.lemma import (COUNTEREXAMPLE, DEGENERATE, NO_SOLUTION, Instance, check_instance,
-                              check_many, independent_degree, random_instance, solutions,
-                              xi_of_weight)
+from coordlearn.paper.lemma import (
+    COUNTEREXAMPLE,
+    DEGENERATE,
+    NO_SOLUTION,
+    Instance,
+    check_instance,
+    check_many,
+    independent_degree,
+    random_instance,
+    solutions,
+    xi_of_weight,
+)
 
 
 def test_lemma_holds_on_1000_random_instances_satisfying_the_assumption():
@@ -15,7 +24,9 @@ def test_lemma_holds_on_1000_random_instances_satisfying_the_assumption():
     assert len(frame) == 1000
     assert (frame["product"] >= 0).all()
     assert frame["in_interval"].all()  # xi in [min(mu, nu), max(mu, nu)]
-    assert frame["identity"].all()     # (8): nu A + mu B + (1-nu) C + (1-mu) D = xi (A+B) + (1-xi)(C+D)
+    assert frame[
+        "identity"
+    ].all()  # (8): nu A + mu B + (1-nu) C + (1-mu) D = xi (A+B) + (1-xi)(C+D)
     assert frame["residual"].max() < 1e-10
 
 

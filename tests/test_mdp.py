@@ -1,10 +1,18 @@
-"""The single-agent MDP of Chapter 2: the reconstructed Fig. 1 model, value iteration, Q-learning."""
+"""The single-agent MDP of Chapter 2: the reconstructed Fig. 1 model, value iteration and
+Q-learning."""
 
 import numpy as np
 import pytest
 
-from coordlearn.paper.mdp import (MDP, bellman_backup, company_mdp, greedy_policy, q_learning,
-                            value_iteration, value_iteration_table)
+from coordlearn.paper.mdp import (
+    MDP,
+    bellman_backup,
+    company_mdp,
+    greedy_policy,
+    q_learning,
+    value_iteration,
+    value_iteration_table,
+)
 
 
 @pytest.fixture(scope="module")
@@ -91,8 +99,9 @@ def test_q_learning_error_falls_with_a_decaying_learning_rate(mdp, q_star):
     assert run.errors[-1] < run.errors[0] / 5
 
 
-@pytest.mark.parametrize("kwargs", [dict(n_steps=0), dict(alpha=0.0), dict(alpha_power=0.5),
-                                    dict(record_every=0)])
+@pytest.mark.parametrize(
+    "kwargs", [dict(n_steps=0), dict(alpha=0.0), dict(alpha_power=0.5), dict(record_every=0)]
+)
 def test_q_learning_rejects_bad_arguments(mdp, kwargs):
     args = dict(n_steps=10)
     args.update(kwargs)

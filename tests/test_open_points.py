@@ -9,8 +9,15 @@ import math
 import pytest
 
 from coordlearn.env.dynamics import DynamicsConfig
-from coordlearn.experiment.readings import (FIXED_DECISIONS, IDENTIFIED, LITERAL, grid,
-                                            open_points_table, reading_from_row, resolve)
+from coordlearn.experiment.readings import (
+    FIXED_DECISIONS,
+    IDENTIFIED,
+    LITERAL,
+    grid,
+    open_points_table,
+    reading_from_row,
+    resolve,
+)
 from coordlearn.learners import Approach, register, unregister
 from coordlearn.learners.cl import CLOptions
 from coordlearn.learners.idl import IDLOptions
@@ -38,8 +45,10 @@ def test_departures_are_generated_from_the_declarations():
         "Step is the mean of the two robots' arrival steps",
     )
     changed = LITERAL.replace(step_cap=250, **{"idl.decay": "gamma_times_lambda"})
-    assert changed.departures == ("episodes are cut after T = 250 steps",
-                                  "IDL's traces decay by gamma * lambda")
+    assert changed.departures == (
+        "episodes are cut after T = 250 steps",
+        "IDL's traces decay by gamma * lambda",
+    )
 
 
 def test_names_plain_or_grouped_and_clear_errors():
@@ -57,9 +66,11 @@ def test_names_plain_or_grouped_and_clear_errors():
 
 
 def test_a_reading_survives_a_csv_row():
-    for reading in (LITERAL, IDENTIFIED,
-                    IDENTIFIED.replace(name="other", tie_break="first",
-                                       **{"cl.scan_check": False})):
+    for reading in (
+        LITERAL,
+        IDENTIFIED,
+        IDENTIFIED.replace(name="other", tie_break="first", **{"cl.scan_check": False}),
+    ):
         row = {k: str(v) for k, v in reading.fields().items()}  # as read from a CSV file
         row["candidate"] = reading.name
         assert reading_from_row(row) == reading
@@ -76,11 +87,14 @@ def test_options_reach_the_learners():
 
 
 def test_grid_crosses_the_factors():
-    readings = grid(IDENTIFIED, {"step_cap": [250, 500, 1000], "idl.decay": [
-        "gamma_pow_lambda", "gamma_times_lambda"]})
+    readings = grid(
+        IDENTIFIED,
+        {"step_cap": [250, 500, 1000], "idl.decay": ["gamma_pow_lambda", "gamma_times_lambda"]},
+    )
     assert len(readings) == 6 and len(set(r.name for r in readings)) == 6
     assert {(r.dynamics.step_cap, r.options("idl").decay) for r in readings} == {
-        (t, d) for t in (250, 500, 1000) for d in ("gamma_pow_lambda", "gamma_times_lambda")}
+        (t, d) for t in (250, 500, 1000) for d in ("gamma_pow_lambda", "gamma_times_lambda")
+    }
     assert all(r.robot_cells == IDENTIFIED.robot_cells for r in readings)
 
 
@@ -91,15 +105,27 @@ def test_the_book_table_lists_every_point_and_decision():
     row = table.set_index("parameter").loc["DynamicsConfig.initial_q"]
     assert (row["literal"], row["identified"], row["section"]) == ("0.0", "5.0", "5")
     assert table.set_index("parameter").loc["DynamicsConfig.move_cost", "invented"]
-    assert list(dict.fromkeys(table["group"])) == ["environment", "baselines", "metric", "idl",
-                                                   "cl"]
+    assert list(dict.fromkeys(table["group"])) == [
+        "environment",
+        "baselines",
+        "metric",
+        "idl",
+        "cl",
+    ]
 
 
 @dataclasses.dataclass(frozen=True)
 class DoorOptions:
-    patience: int = open_point(3, group="door", section="-", point="how long a robot waits",
-                               wording="a robot waits {} steps", values=(1, 3, 5),
-                               evidence="[choice] invented for this test", invented=True)
+    patience: int = open_point(
+        3,
+        group="door",
+        section="-",
+        point="how long a robot waits",
+        wording="a robot waits {} steps",
+        values=(1, 3, 5),
+        evidence="[choice] invented for this test",
+        invented=True,
+    )
 
 
 class Door(Approach):

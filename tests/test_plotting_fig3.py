@@ -1,4 +1,5 @@
-"""Fig. 3 helpers of coordlearn.paper.plotting: q_relation_frame, draw_q_relation, plot_q_relation."""
+"""Fig. 3 helpers of coordlearn.paper.plotting: q_relation_frame, draw_q_relation and
+plot_q_relation."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from coordlearn.paper import plotting
 from coordlearn.env.domains import load_domain
+from coordlearn.paper import plotting
 
 
 @pytest.fixture(scope="module")
@@ -46,8 +47,8 @@ def test_frame_bootstrap_column(tables):
     frame = plotting.q_relation_frame(hg, q, qc, present, 0, [s], gamma=0.5)
     col = frame["γ max Q_i(s')"]
     assert col[0] == pytest.approx(0.5 * 10.0)  # E from (2, 1) enters the doorway
-    assert col[2] == pytest.approx(0.5 * 4.0)   # S from (2, 1) goes to (3, 1)
-    assert col[1] == pytest.approx(0.5 * 0.0)   # tie N/E: the first, N, goes to (1, 1)
+    assert col[2] == pytest.approx(0.5 * 4.0)  # S from (2, 1) goes to (3, 1)
+    assert col[1] == pytest.approx(0.5 * 0.0)  # tie N/E: the first, N, goes to (1, 1)
 
 
 def test_frame_other_robot_ignored(tables):

@@ -49,13 +49,16 @@ def test_run_metrics_step_counts_only_successful_episodes():
 
 
 def test_same_seed_same_files_for_one_and_two_jobs(tmp_path):
-    kwargs = dict(runs=3, episodes=1200, seed=7, samples=5, curve_bin=100,
-                  params=None)
+    kwargs = dict(runs=3, episodes=1200, seed=7, samples=5, curve_bin=100, params=None)
     outs = []
     for jobs in (1, 2):
-        res = run_experiment(["HG", "TTG"], ["IL", "JSAL", "IDL"], jobs=jobs,
-                             **{k: v for k, v in kwargs.items() if k != "params"},
-                             params=_short())
+        res = run_experiment(
+            ["HG", "TTG"],
+            ["IL", "JSAL", "IDL"],
+            jobs=jobs,
+            **{k: v for k, v in kwargs.items() if k != "params"},
+            params=_short(),
+        )
         out = tmp_path / f"jobs{jobs}"
         write_results(res, out, {"HG"})
         outs.append(out)

@@ -8,8 +8,15 @@ import pandas as pd
 import pytest
 
 from coordlearn.env.dynamics import DynamicsConfig
-from coordlearn.experiment.identify import (best_dynamics, candidate_of, grid_candidates,
-                                            load_identification, near_best, row_z, unfit_rows)
+from coordlearn.experiment.identify import (
+    best_dynamics,
+    candidate_of,
+    grid_candidates,
+    load_identification,
+    near_best,
+    row_z,
+    unfit_rows,
+)
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL, LITERAL_DYNAMICS
 from coordlearn.paths import identification_dir
 
@@ -18,7 +25,12 @@ STUDY = identification_dir()
 
 def test_literal_reading_takes_each_open_point_at_its_natural_value():
     d = LITERAL.dynamics
-    assert (d.move_cost, d.initial_q, d.collision_update, d.tie_break) == (0.0, 0.0, "terminal", "random")
+    assert (d.move_cost, d.initial_q, d.collision_update, d.tie_break) == (
+        0.0,
+        0.0,
+        "terminal",
+        "random",
+    )
     assert d.swap_is_collision and d.arrived_leaves and d.collision_ends_episode
     assert not LITERAL.robot_cells and LITERAL.departures == ()
 
@@ -59,8 +71,10 @@ def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
     from coordlearn.params import Parameters
 
     params = Parameters(runs=3, episodes=300, averaged_episodes=100)
-    first, second = (Candidate("a", LITERAL.dynamics),
-                     Candidate("b", LITERAL.dynamics.replace(initial_q=1.0)))
+    first, second = (
+        Candidate("a", LITERAL.dynamics),
+        Candidate("b", LITERAL.dynamics.replace(initial_q=1.0)),
+    )
     domains = ("HG", "TR")
     one_go = Study(tmp_path / "one", params, seed=0, jobs=1)
     expected = [one_go.score(c, domains) for c in (first, second)]
@@ -68,7 +82,9 @@ def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
     resumed = Study(tmp_path / "resumed", params, seed=0, jobs=1)  # picks up runs.csv
     for cand, want in zip((first, second), expected):
         pd.testing.assert_frame_equal(resumed.score(cand, domains), want, check_exact=True)
-    assert (tmp_path / "one" / "runs.csv").read_bytes() == (tmp_path / "resumed" / "runs.csv").read_bytes()
+    assert (tmp_path / "one" / "runs.csv").read_bytes() == (
+        tmp_path / "resumed" / "runs.csv"
+    ).read_bytes()
 
 
 def test_the_study_tables_are_read_back():
@@ -99,4 +115,5 @@ def test_the_committed_rows_are_the_summaries_of_the_committed_runs():
         committed = rows[rows["candidate"] == cand].set_index(["domain", "approach"])
         for col in (*FLOORS, *CI.values()):
             assert ours.loc[committed.index, col].to_numpy() == pytest.approx(
-                committed[col].to_numpy(), rel=1e-5, nan_ok=True), (cand, col)
+                committed[col].to_numpy(), rel=1e-5, nan_ok=True
+            ), (cand, col)

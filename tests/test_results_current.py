@@ -14,9 +14,9 @@ import io
 import pandas as pd
 import pytest
 
-from coordlearn.paper.compare import results_dir
 from coordlearn.experiment.protocol import run_experiment
 from coordlearn.experiment.reporting import summary_frame
+from coordlearn.paper.compare import results_dir
 
 CELLS = {
     "identified": (("HG", "TTG", "TR"), ("IL", "CL1", "CL2", "IDL", "JSAL")),
@@ -35,8 +35,16 @@ def _as_committed(frame: pd.DataFrame) -> pd.DataFrame:
 @pytest.mark.parametrize("reading", sorted(CELLS))
 def test_committed_summary_rows_are_reproduced(reading):
     domains, approaches = CELLS[reading]
-    result = run_experiment(list(domains), list(approaches), runs=25, episodes=10_000, seed=0,
-                            reading=reading, jobs=2, samples=0)
+    result = run_experiment(
+        list(domains),
+        list(approaches),
+        runs=25,
+        episodes=10_000,
+        seed=0,
+        reading=reading,
+        jobs=2,
+        samples=0,
+    )
     ours = _as_committed(summary_frame(result)).set_index(["domain", "approach"]).sort_index()
     committed = pd.read_csv(results_dir(reading) / "summary.csv").set_index(["domain", "approach"])
     committed = committed.loc[ours.index]

@@ -9,16 +9,16 @@ from numba import njit
 from coordlearn.env import rng
 
 # a draw plan: 0 = random(), n > 0 = randint(n); long enough to cross several twists
-PLAN = np.random.default_rng(0).choice(np.array([0, 0, 0, 1, 2, 3, 4, 5, 7, 16, 1000]),
-                                       size=4000)
+PLAN = np.random.default_rng(0).choice(np.array([0, 0, 0, 1, 2, 3, 4, 5, 7, 16, 1000]), size=4000)
 
 
+# Numba's own global generator on purpose: it is the reference the explicit stream must match
 @njit
 def _global_draws(seed, plan):
-    np.random.seed(seed)
+    np.random.seed(seed)  # noqa: NPY002
     out = np.empty(plan.shape[0])
     for i in range(plan.shape[0]):
-        out[i] = np.random.random() if plan[i] == 0 else np.random.randint(plan[i])
+        out[i] = np.random.random() if plan[i] == 0 else np.random.randint(plan[i])  # noqa: NPY002
     return out
 
 

@@ -33,15 +33,21 @@ def test_no_function_takes_more_than_12_parameters():
 
 def test_compiled_functions_use_the_two_aliases():
     # one error model and one caching rule everywhere: coordlearn.compiled.helper and .loop
-    direct = [f"{path}:{fn.lineno} {fn.name}" for path, fn in functions()
-              if path.name != "compiled.py" and not isinstance(fn, ast.Lambda)
-              for d in fn.decorator_list
-              if "njit" in ast.unparse(d) or "jit(" in ast.unparse(d)]
+    direct = [
+        f"{path}:{fn.lineno} {fn.name}"
+        for path, fn in functions()
+        if path.name != "compiled.py" and not isinstance(fn, ast.Lambda)
+        for d in fn.decorator_list
+        if "njit" in ast.unparse(d) or "jit(" in ast.unparse(d)
+    ]
     assert not direct, f"compiled with numba directly: {direct}"
 
 
 def test_no_folder_arithmetic_outside_paths():
     # every folder the package reads is resolved in coordlearn/paths.py
-    offenders = [str(p.relative_to(SRC)) for p in sorted(SRC.rglob("*.py"))
-                 if p.name != "paths.py" and ".parents[" in p.read_text(encoding="utf-8")]
+    offenders = [
+        str(p.relative_to(SRC))
+        for p in sorted(SRC.rglob("*.py"))
+        if p.name != "paths.py" and ".parents[" in p.read_text(encoding="utf-8")
+    ]
     assert not offenders, offenders

@@ -23,7 +23,7 @@ def _configure_numba_cache() -> None:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    numba.config.CACHE_DIR = str(base / "coordlearn" / f"numba-{digest.hexdigest()[:16]}")
+    numba.config.CACHE_DIR = str(base / "coordlearn" / f"numba-{digest.hexdigest()[:16]}")  # type: ignore[attr-defined]
 
 
 _configure_numba_cache()

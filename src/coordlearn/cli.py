@@ -1,8 +1,10 @@
 """The ``coordlearn`` command line tool.
 
     coordlearn show HG
-    coordlearn run --domain HG --approach IDL [--runs 25] [--episodes 10000] [--seed 0] [--jobs N] --out DIR
-    coordlearn reproduce [--domains ...] [--approaches ...] [--reading identified] [--jobs N] --out DIR
+    coordlearn run --domain HG --approach IDL [--runs 25] [--episodes 10000] [--seed 0]
+                   [--jobs N] --out DIR
+    coordlearn reproduce [--domains ...] [--approaches ...] [--reading identified]
+                         [--jobs N] --out DIR
     coordlearn identify [--jobs N] [--out data/identification]
 
 Bad input ends with one line on stderr (``coordlearn: error: ...``) and exit status 2.
@@ -12,15 +14,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
+from typing import NoReturn
 
 from tqdm import tqdm
 
-from coordlearn.learners import approach_names
-from coordlearn.env.domains import DOMAIN_NAMES, MapError, load_domain
-from coordlearn.params import Parameters
+from coordlearn.env.domains import DOMAIN_NAMES, MapError
 from coordlearn.experiment.readings import READINGS
+from coordlearn.learners import approach_names
+from coordlearn.params import Parameters
 
 
 class UsageError(Exception):
@@ -28,7 +30,7 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one clear line, not the usage block
+    def error(self, message: str) -> NoReturn:  # one clear line, not the usage block
         raise UsageError(message)
 
 
@@ -46,22 +48,37 @@ def _names(values: Sequence[str] | None, known: Sequence[str], kind: str) -> lis
 
 
 def _params(args: argparse.Namespace) -> Parameters:
-    return Parameters().replace(runs=args.runs, episodes=args.episodes,
-                                averaged_episodes=args.window, alpha=args.alpha)
+    return Parameters().replace(
+        runs=args.runs, episodes=args.episodes, averaged_episodes=args.window, alpha=args.alpha
+    )
 
 
 def _add_protocol(p: argparse.ArgumentParser) -> None:
     p.add_argument("--runs", type=int, default=25, help="Monte Carlo runs (default 25)")
     p.add_argument("--episodes", type=int, default=10_000, help="episodes per run (default 10000)")
-    p.add_argument("--window", type=int, default=2_000,
-                   help="last episodes averaged for the tables (default 2000)")
-    p.add_argument("--alpha", type=float, default=0.05, help="learning rate in (0, 1] (default 0.05)")
+    p.add_argument(
+        "--window",
+        type=int,
+        default=2_000,
+        help="last episodes averaged for the tables (default 2000)",
+    )
+    p.add_argument(
+        "--alpha", type=float, default=0.05, help="learning rate in (0, 1] (default 0.05)"
+    )
     p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    p.add_argument("--reading", default="identified", choices=sorted(READINGS),
-                   help="which reading of the open semantics (default identified)")
-    p.add_argument("--curve-bin", type=int, default=10,
-                   help="episodes per point of the learning curves (default 10)")
+    p.add_argument(
+        "--reading",
+        default="identified",
+        choices=sorted(READINGS),
+        help="which reading of the open semantics (default identified)",
+    )
+    p.add_argument(
+        "--curve-bin",
+        type=int,
+        default=10,
+        help="episodes per point of the learning curves (default 10)",
+    )
     p.add_argument("--out", required=True, help="output folder")
 
 
@@ -79,9 +96,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="run every domain x approach cell (Tables II and III)")
     rep.add_argument("--domains", nargs="*", help=f"default: all of {' '.join(DOMAIN_NAMES)}")
-    rep.add_argument("--approaches", nargs="*", help=f"default: all of {' '.join(approach_names())}")
-    rep.add_argument("--trajectory-domains", nargs="*", default=["HG"],
-                     help="domains whose sampled trajectories are written (default HG, Fig. 6)")
+    rep.add_argument(
+        "--approaches", nargs="*", help=f"default: all of {' '.join(approach_names())}"
+    )
+    rep.add_argument(
+        "--trajectory-domains",
+        nargs="*",
+        default=["HG"],
+        help="domains whose sampled trajectories are written (default HG, Fig. 6)",
+    )
     _add_protocol(rep)
 
     ident = sub.add_parser("identify", help="the identification study on the IL and JSAL rows")
@@ -94,9 +117,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run_cells(args: argparse.Namespace, domains: list[str], approaches: list[str],
-               trajectory_domains: set[str] | None) -> int:
-    from coordlearn.experiment.protocol import make_tasks, run_tasks, summarise, ExperimentResult
+def _run_cells(
+    args: argparse.Namespace,
+    domains: list[str],
+    approaches: list[str],
+    trajectory_domains: set[str] | None,
+) -> int:
+    from coordlearn.experiment.protocol import ExperimentResult, make_tasks, run_tasks, summarise
     from coordlearn.experiment.readings import get_reading
     from coordlearn.experiment.reporting import check_writable, write_results
 
@@ -104,17 +131,24 @@ def _run_cells(args: argparse.Namespace, domains: list[str], approaches: list[st
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
     params = _params(args)
     if args.curve_bin < 1 or params.episodes % args.curve_bin:
-        raise UsageError(f"--curve-bin must divide --episodes ({params.episodes}), got {args.curve_bin}")
+        raise UsageError(
+            f"--curve-bin must divide --episodes ({params.episodes}), got {args.curve_bin}"
+        )
     out = check_writable(args.out)
     reading = get_reading(args.reading)
     tasks = make_tasks(domains, approaches, reading, params, args.seed, curve_bin=args.curve_bin)
-    print(f"coordlearn: {len(domains)} domain(s) x {len(approaches)} approach(es) x "
-          f"{params.runs} runs x {params.episodes} episodes, {reading.name} reading, "
-          f"{args.jobs} job(s); writing to {out}", file=sys.stderr)
+    print(
+        f"coordlearn: {len(domains)} domain(s) x {len(approaches)} approach(es) x "
+        f"{params.runs} runs x {params.episodes} episodes, {reading.name} reading, "
+        f"{args.jobs} job(s); writing to {out}",
+        file=sys.stderr,
+    )
     with tqdm(total=len(tasks), unit="run", file=sys.stderr, dynamic_ncols=True) as bar:
+
         def tick(r):
             bar.set_postfix_str(f"{r.domain} {r.approach}", refresh=False)
             bar.update()
+
         runs = run_tasks(tasks, args.jobs, tick)
     result = ExperimentResult(runs, summarise(runs), reading, params, args.curve_bin)
     paths = write_results(result, out, trajectory_domains)
@@ -129,6 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if args.command == "show":
             from coordlearn.experiment.readings import get_reading
+
             name = _names([args.domain], DOMAIN_NAMES, "domain")[0]
             print(get_reading(args.reading).domain(name).describe())
             return 0
@@ -139,10 +174,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "reproduce":
             domains = _names(args.domains, DOMAIN_NAMES, "domain")
             approaches = _names(args.approaches, approach_names(), "approach")
-            traj = set(_names(args.trajectory_domains, DOMAIN_NAMES, "domain")) if args.trajectory_domains else set()
+            traj = (
+                set(_names(args.trajectory_domains, DOMAIN_NAMES, "domain"))
+                if args.trajectory_domains
+                else set()
+            )
             return _run_cells(args, domains, approaches, traj)
         if args.command == "identify":
             from coordlearn.experiment.identify import main as identify_main
+
             return identify_main(args)
     except UsageError as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)

@@ -11,6 +11,7 @@
 Both use NumPy's error model (a float division by zero gives inf or nan instead of raising,
 which a loop without reference counting could not do), and both are cached on disk
 (:func:`coordlearn._configure_numba_cache` keys the cache on the package's sources).
+``_nrt`` is a private Numba option (numba is pinned); its type stubs do not list it.
 Numba freezes module-level constants into its cache, so every parameter reaches a compiled
 function as an argument (:class:`coordlearn.env.dynamics.Kernel`).
 """
@@ -20,4 +21,4 @@ from __future__ import annotations
 from numba import njit
 
 helper = njit(cache=True, inline="always", error_model="numpy")
-loop = njit(cache=True, error_model="numpy", _nrt=False)
+loop = njit(cache=True, error_model="numpy", _nrt=False)  # type: ignore[call-overload]

@@ -63,10 +63,19 @@ class OpenPoint:
         return self.wording.format(self.labels.get(value, value))
 
 
-def open_point(default: Any, *, group: str, point: str, wording: str,
-               values: tuple[Any, ...], evidence: str, section: str,
-               labels: Mapping[Any, str] | None = None, study: tuple[str, ...] = (),
-               invented: bool = False) -> Any:
+def open_point(
+    default: Any,
+    *,
+    group: str,
+    point: str,
+    wording: str,
+    values: tuple[Any, ...],
+    evidence: str,
+    section: str,
+    labels: Mapping[Any, str] | None = None,
+    study: tuple[str, ...] = (),
+    invented: bool = False,
+) -> Any:
     """A dataclass field that is an open point (see :class:`OpenPoint` for the arguments).
 
     ``default`` is the literal reading's value: what the text says, or its most natural
@@ -76,10 +85,19 @@ def open_point(default: Any, *, group: str, point: str, wording: str,
         raise ValueError(f"a group is a lower-case word such as {', '.join(GROUPS)}, got {group!r}")
     if default not in values:
         raise ValueError(f"the default {default!r} is not among the values {values!r}")
-    meta = {"open_point": dict(group=group, point=point, wording=wording,
-                               labels=dict(labels or {}), values=tuple(values),
-                               evidence=evidence, section=section, study=tuple(study),
-                               invented=invented)}
+    meta = {
+        "open_point": dict(
+            group=group,
+            point=point,
+            wording=wording,
+            labels=dict(labels or {}),
+            values=tuple(values),
+            evidence=evidence,
+            section=section,
+            study=tuple(study),
+            invented=invented,
+        )
+    }
     return dataclasses.field(default=default, metadata=meta)
 
 

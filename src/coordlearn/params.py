@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Mapping, Sequence
+from typing import Any
 
 
 def check_choices(config: object, choices: Mapping[str, Sequence[str]]) -> None:
@@ -46,20 +47,37 @@ class Parameters:
             (0.0 <= self.trace_decay <= 1.0, f"lambda must lie in [0, 1], got {self.trace_decay}"),
             (0.0 <= self.epsilon <= 1.0, f"epsilon must lie in [0, 1], got {self.epsilon}"),
             (0.0 < self.delta <= 1.0, f"delta must lie in (0, 1], got {self.delta}"),
-            (self.runs >= 2, f"runs must be at least 2 (for a confidence interval), got {self.runs}"),
-            (self.averaged_episodes >= 1, f"the averaging window must be at least 1, got {self.averaged_episodes}"),
-            (self.episodes > self.averaged_episodes,
-             f"episodes ({self.episodes}) must be above the averaging window ({self.averaged_episodes})"),
-            (self.offline_episodes >= 1, f"offline episodes must be at least 1, got {self.offline_episodes}"),
-            (self.perception_distance >= 0, f"the perception distance must be >= 0, got {self.perception_distance}"),
-            (self.scanning_distance_cl1 >= 0 and self.scanning_distance_cl2 >= 0,
-             "scanning distances must be >= 0"),
+            (
+                self.runs >= 2,
+                f"runs must be at least 2 (for a confidence interval), got {self.runs}",
+            ),
+            (
+                self.averaged_episodes >= 1,
+                f"the averaging window must be at least 1, got {self.averaged_episodes}",
+            ),
+            (
+                self.episodes > self.averaged_episodes,
+                f"episodes ({self.episodes}) must be above the averaging window "
+                f"({self.averaged_episodes})",
+            ),
+            (
+                self.offline_episodes >= 1,
+                f"offline episodes must be at least 1, got {self.offline_episodes}",
+            ),
+            (
+                self.perception_distance >= 0,
+                f"the perception distance must be >= 0, got {self.perception_distance}",
+            ),
+            (
+                self.scanning_distance_cl1 >= 0 and self.scanning_distance_cl2 >= 0,
+                "scanning distances must be >= 0",
+            ),
         ]
         for ok, msg in checks:
             if not ok:
                 raise ValueError(msg)
 
-    def replace(self, **changes: object) -> "Parameters":
+    def replace(self, **changes: Any) -> Parameters:
         """A validated copy with some values changed."""
         return replace(self, **changes)
 

@@ -2,8 +2,8 @@
 
 The paper states: four moves; a robot that hits a wall stays where it was and gets -1;
 reaching the goal gives +20; when the robots collide both get -10, "break down and are
-transferred back to their original states".  Everything else (``../shared/paper/
-reproduction-notes.md``, section 1) is a field of :class:`DynamicsConfig`.
+transferred back to their original states".  Everything else (the book's reproduction notes,
+``book/notes.md``, section 1) is a field of :class:`DynamicsConfig`.
 
 One step, for the robots still active (not yet arrived):
 
@@ -23,7 +23,7 @@ the learners see, never from the returns reported in the tables.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -77,102 +77,195 @@ class DynamicsConfig:
     # that departs from the default is worded, which values are defensible, and the evidence.
     # The defaults are the literal reading.
     step_cap: int = open_point(
-        1000, group="environment", section="1", point="step cap T",
-        wording="episodes are cut after T = {} steps", values=(250, 500, 1000),
+        1000,
+        group="environment",
+        section="1",
+        point="step cap T",
+        wording="episodes are cut after T = {} steps",
+        values=(250, 500, 1000),
         evidence="[tables] CMU JSAL's 236.5 steps need T well above 250",
-        study=("step_cap=250", "step_cap=500"))
+        study=("step_cap=250", "step_cap=500"),
+    )
     move_cost: float = open_point(
-        0.0, group="baselines", section="1", point="learning-only cost of a move",
+        0.0,
+        group="baselines",
+        section="1",
+        point="learning-only cost of a move",
         wording="a learning-only cost of {} per move (the returns reported are the paper's "
-                "rewards only)",
-        values=(0.0, 0.05, 0.2), evidence="[choice] 0 in the reward list",
-        study=("move_cost=0.05", "move_cost=0.2,initial_q=0"), invented=True)
+        "rewards only)",
+        values=(0.0, 0.05, 0.2),
+        evidence="[choice] 0 in the reward list",
+        study=("move_cost=0.05", "move_cost=0.2,initial_q=0"),
+        invented=True,
+    )
     initial_q: float = open_point(
-        0.0, group="baselines", section="5", point="initial Q values",
+        0.0,
+        group="baselines",
+        section="5",
+        point="initial Q values",
         wording="every Q value starts at {:+g} (the paper does not say; 0 is the natural value)",
-        values=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0), evidence="[choice] unstated",
-        study=("initial_q=0", "initial_q=*"))
-    swap_is_collision: bool = open_point(
-        True, group="environment", section="1", point="swapping cells is a collision",
-        wording="robots swapping cells in one step {}", values=(True, False),
-        labels={True: "collide", False: "do not collide"},
-        evidence="[choice] physically it is", study=("swap_is_collision",))
-    arrived_leaves: bool = open_point(
-        True, group="environment", section="1", point="an arrived robot leaves the grid",
-        wording="an arrived robot {}", values=(True, False),
-        labels={True: "leaves the grid", False: "stays on its goal as an obstacle"},
-        evidence="[choice] TTG's shared goal needs it", study=("arrived_stays",))
-    collision_ends_episode: bool = open_point(
-        True, group="environment", section="1", point="a collision ends the episode",
-        wording="a collision {}", values=(True, False),
-        labels={True: "ends the episode",
-                False: "sends both robots back to their starts and the episode goes on"},
-        evidence="[tables] Reward ~ 20(1 - c) - 10c in 44 of 45 rows",
-        study=("collision_restarts",))
-    collision_update: str = open_point(
-        "terminal", group="baselines", section="5", point="what the colliding step learns from",
-        wording="the colliding step learns from {}", values=COLLISION_UPDATES,
-        labels={"terminal": "its reward alone (a terminal step)",
-                "bootstrap_start": "the value of the start cells",
-                "bootstrap_next": "the value of the cell moved into",
-                "none": "nothing (no update)"},
+        values=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0),
         evidence="[choice] unstated",
-        study=("collision_update=terminal", "base", "collision_update=none"))
+        study=("initial_q=0", "initial_q=*"),
+    )
+    swap_is_collision: bool = open_point(
+        True,
+        group="environment",
+        section="1",
+        point="swapping cells is a collision",
+        wording="robots swapping cells in one step {}",
+        values=(True, False),
+        labels={True: "collide", False: "do not collide"},
+        evidence="[choice] physically it is",
+        study=("swap_is_collision",),
+    )
+    arrived_leaves: bool = open_point(
+        True,
+        group="environment",
+        section="1",
+        point="an arrived robot leaves the grid",
+        wording="an arrived robot {}",
+        values=(True, False),
+        labels={True: "leaves the grid", False: "stays on its goal as an obstacle"},
+        evidence="[choice] TTG's shared goal needs it",
+        study=("arrived_stays",),
+    )
+    collision_ends_episode: bool = open_point(
+        True,
+        group="environment",
+        section="1",
+        point="a collision ends the episode",
+        wording="a collision {}",
+        values=(True, False),
+        labels={
+            True: "ends the episode",
+            False: "sends both robots back to their starts and the episode goes on",
+        },
+        evidence="[tables] Reward ~ 20(1 - c) - 10c in 44 of 45 rows",
+        study=("collision_restarts",),
+    )
+    collision_update: str = open_point(
+        "terminal",
+        group="baselines",
+        section="5",
+        point="what the colliding step learns from",
+        wording="the colliding step learns from {}",
+        values=COLLISION_UPDATES,
+        labels={
+            "terminal": "its reward alone (a terminal step)",
+            "bootstrap_start": "the value of the start cells",
+            "bootstrap_next": "the value of the cell moved into",
+            "none": "nothing (no update)",
+        },
+        evidence="[choice] unstated",
+        study=("collision_update=terminal", "base", "collision_update=none"),
+    )
     tie_break: str = open_point(
-        "random", group="baselines", section="5", point="greedy ties",
-        wording="greedy ties go to the {} action", values=TIE_BREAKS,
-        labels={"first": "first", "random": "a random tied"}, evidence="[choice] unstated",
-        study=("ties_first_NESW", "ties_first_ESWN"))
+        "random",
+        group="baselines",
+        section="5",
+        point="greedy ties",
+        wording="greedy ties go to the {} action",
+        values=TIE_BREAKS,
+        labels={"first": "first", "random": "a random tied"},
+        evidence="[choice] unstated",
+        study=("ties_first_NESW", "ties_first_ESWN"),
+    )
     action_order: str = open_point(
-        "NESW", group="baselines", section="5", point="action order (for first-index ties)",
-        wording="the actions are ordered {}", values=("NESW", "ESWN"),
-        evidence="[paper] lists E, S, W, N", study=("ties_first_ESWN",))
+        "NESW",
+        group="baselines",
+        section="5",
+        point="action order (for first-index ties)",
+        wording="the actions are ordered {}",
+        values=("NESW", "ESWN"),
+        evidence="[paper] lists E, S, W, N",
+        study=("ties_first_ESWN",),
+    )
     jsal_exploration: str = open_point(
-        "joint", group="baselines", section="5", point="JSAL's exploration",
-        wording="JSAL explores {}", values=JSAL_EXPLORATIONS,
-        labels={"per_robot": "per robot (each part of the joint action is random with "
-                             "probability epsilon)",
-                "joint": "on the joint action"},
-        evidence="[choice]", study=("jsal_joint_exploration",))
+        "joint",
+        group="baselines",
+        section="5",
+        point="JSAL's exploration",
+        wording="JSAL explores {}",
+        values=JSAL_EXPLORATIONS,
+        labels={
+            "per_robot": "per robot (each part of the joint action is random with "
+            "probability epsilon)",
+            "joint": "on the joint action",
+        },
+        evidence="[choice]",
+        study=("jsal_joint_exploration",),
+    )
     jsal_arrived: str = open_point(
-        "free", group="baselines", section="5",
+        "free",
+        group="baselines",
+        section="5",
         point="JSAL's arrived robot's part of the joint action",
-        wording="JSAL's arrived robot's part of the joint action is {}", values=JSAL_ARRIVED,
+        wording="JSAL's arrived robot's part of the joint action is {}",
+        values=JSAL_ARRIVED,
         labels={"free": "ignored", "fixed": "held at the first action"},
-        evidence="[choice]", study=("jsal_arrived_fixed",))
+        evidence="[choice]",
+        study=("jsal_arrived_fixed",),
+    )
     step_metric: str = open_point(
-        "max", group="metric", section="1", point="Step column", wording="Step is {}",
+        "max",
+        group="metric",
+        section="1",
+        point="Step column",
+        wording="Step is {}",
         values=STEP_METRICS,
-        labels={"mean": "the mean of the two robots' arrival steps",
-                "max": "the time until both robots arrived"},
-        evidence="[tables] ISR IL 6.28 while each robot needs at least 4", study=("step_max",))
+        labels={
+            "mean": "the mean of the two robots' arrival steps",
+            "max": "the time until both robots arrived",
+        },
+        evidence="[tables] ISR IL 6.28 while each robot needs at least 4",
+        study=("step_max",),
+    )
     baseline_trace: bool = open_point(
-        False, group="baselines", section="5", point="IL and JSAL learn with Q(lambda)",
-        wording="IL and JSAL learn with Q(lambda) {}", values=(False, True),
+        False,
+        group="baselines",
+        section="5",
+        point="IL and JSAL learn with Q(lambda)",
+        wording="IL and JSAL learn with Q(lambda) {}",
+        values=(False, True),
         labels={True: "(Watkins, replacing traces)", False: "off"},
-        evidence="[paper] lambda = 0.8 is in Table I", study=("q_lambda", "q_lambda,initial_q=0"))
+        evidence="[paper] lambda = 0.8 is in Table I",
+        study=("q_lambda", "q_lambda,initial_q=0"),
+    )
 
     def __post_init__(self) -> None:
         if not isinstance(self.step_cap, (int, np.integer)) or self.step_cap < 1:
             raise ValueError(f"step_cap must be a whole number >= 1, got {self.step_cap!r}")
         if self.move_cost < 0:
             raise ValueError(f"move_cost must be >= 0, got {self.move_cost}")
-        check_choices(self, {"collision_update": COLLISION_UPDATES, "tie_break": TIE_BREAKS,
-                             "jsal_exploration": JSAL_EXPLORATIONS, "jsal_arrived": JSAL_ARRIVED,
-                             "step_metric": STEP_METRICS})
+        check_choices(
+            self,
+            {
+                "collision_update": COLLISION_UPDATES,
+                "tie_break": TIE_BREAKS,
+                "jsal_exploration": JSAL_EXPLORATIONS,
+                "jsal_arrived": JSAL_ARRIVED,
+                "step_metric": STEP_METRICS,
+            },
+        )
         if sorted(self.action_order) != sorted("NESW") or len(self.action_order) != 4:
-            raise ValueError(f"action_order must be a permutation of NESW, got {self.action_order!r}")
+            raise ValueError(
+                f"action_order must be a permutation of NESW, got {self.action_order!r}"
+            )
 
-    def replace(self, **changes: object) -> "DynamicsConfig":
+    def replace(self, **changes: Any) -> DynamicsConfig:
         return replace(self, **changes)
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
 
-    def differences(self, other: "DynamicsConfig") -> dict[str, tuple[object, object]]:
+    def differences(self, other: DynamicsConfig) -> dict[str, tuple[object, object]]:
         """The fields where ``other`` differs from this config, as (ours, theirs)."""
-        return {f.name: (getattr(self, f.name), getattr(other, f.name))
-                for f in fields(self) if getattr(self, f.name) != getattr(other, f.name)}
+        return {
+            f.name: (getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)
+            if getattr(self, f.name) != getattr(other, f.name)
+        }
 
 
 class Kernel(NamedTuple):
@@ -201,16 +294,26 @@ class Kernel(NamedTuple):
 
 def kernel_args(params, dynamics: DynamicsConfig) -> Kernel:
     """Pack :class:`~coordlearn.params.Parameters` and a :class:`DynamicsConfig` for Numba."""
-    return Kernel(float(params.alpha), float(params.gamma), float(params.epsilon),
-                  float(params.goal_reward), float(params.wall_reward),
-                  float(params.collision_reward), float(dynamics.move_cost),
-                  float(dynamics.initial_q), int(dynamics.step_cap),
-                  bool(dynamics.swap_is_collision), bool(dynamics.arrived_leaves),
-                  bool(dynamics.collision_ends_episode),
-                  COLLISION_UPDATES.index(dynamics.collision_update),
-                  dynamics.tie_break == "random", dynamics.jsal_exploration == "joint",
-                  dynamics.jsal_arrived == "fixed", bool(dynamics.baseline_trace),
-                  float(params.gamma * params.trace_decay))
+    return Kernel(
+        float(params.alpha),
+        float(params.gamma),
+        float(params.epsilon),
+        float(params.goal_reward),
+        float(params.wall_reward),
+        float(params.collision_reward),
+        float(dynamics.move_cost),
+        float(dynamics.initial_q),
+        int(dynamics.step_cap),
+        bool(dynamics.swap_is_collision),
+        bool(dynamics.arrived_leaves),
+        bool(dynamics.collision_ends_episode),
+        COLLISION_UPDATES.index(dynamics.collision_update),
+        dynamics.tie_break == "random",
+        dynamics.jsal_exploration == "joint",
+        dynamics.jsal_arrived == "fixed",
+        bool(dynamics.baseline_trace),
+        float(params.gamma * params.trace_decay),
+    )
 
 
 def ordered_moves(moves: np.ndarray, action_order: str) -> np.ndarray:
@@ -288,9 +391,15 @@ class StepArrays(NamedTuple):
     reached: np.ndarray  # reached the own goal in this step
 
     @classmethod
-    def allocate(cls) -> "StepArrays":
-        return cls(np.zeros(2, np.int64), np.zeros(2, np.bool_), np.zeros(2, np.int64),
-                   np.zeros(2, np.int64), np.zeros(2), np.zeros(2, np.bool_))
+    def allocate(cls) -> StepArrays:
+        return cls(
+            np.zeros(2, np.int64),
+            np.zeros(2, np.bool_),
+            np.zeros(2, np.int64),
+            np.zeros(2, np.int64),
+            np.zeros(2),
+            np.zeros(2, np.bool_),
+        )
 
 
 @helper
@@ -298,9 +407,17 @@ def env_step(world, k, s):
     """:func:`step_pair` on the :class:`StepArrays` ``s``: writes the cells moved into into
     ``s.nxt``, the rewards into ``s.rew`` and the arrivals into ``s.reached``; returns
     whether the robots collided."""
-    n0, n1, r0, r1, g0, g1, collided = step_pair(world.moves, world.goals, s.pos[0], s.pos[1],
-                                                  s.act[0], s.act[1], s.active[0], s.active[1],
-                                                  k)
+    n0, n1, r0, r1, g0, g1, collided = step_pair(
+        world.moves,
+        world.goals,
+        s.pos[0],
+        s.pos[1],
+        s.act[0],
+        s.act[1],
+        s.active[0],
+        s.active[1],
+        k,
+    )
     s.nxt[0], s.nxt[1], s.rew[0], s.rew[1], s.reached[0], s.reached[1] = n0, n1, r0, r1, g0, g1
     return collided
 
@@ -407,8 +524,20 @@ def record_pair(log, ep, t, slot, n0, n1, on0, on1, r0, r1, g0, g1):
 @helper
 def record_step(log, ep, t, s):
     """:func:`record_pair` on the :class:`StepArrays` ``s``."""
-    record_pair(log, ep, t, log.sample_of[ep], s.nxt[0], s.nxt[1], s.active[0], s.active[1],
-                s.rew[0], s.rew[1], s.reached[0], s.reached[1])
+    record_pair(
+        log,
+        ep,
+        t,
+        log.sample_of[ep],
+        s.nxt[0],
+        s.nxt[1],
+        s.active[0],
+        s.active[1],
+        s.rew[0],
+        s.rew[1],
+        s.reached[0],
+        s.reached[1],
+    )
 
 
 @helper
@@ -448,19 +577,30 @@ class EpisodeLog:
     trajectories: np.ndarray = field(repr=False)
 
     @classmethod
-    def allocate(cls, episodes: int, step_cap: int, sampled: np.ndarray) -> "EpisodeLog":
+    def allocate(cls, episodes: int, step_cap: int, sampled: np.ndarray) -> EpisodeLog:
         sample_of = -np.ones(episodes, dtype=np.int64)
         sample_of[sampled] = np.arange(len(sampled))
-        return cls(np.zeros((episodes, 2)), np.zeros(episodes, dtype=np.bool_),
-                   np.zeros(episodes, dtype=np.int64), -np.ones((episodes, 2), dtype=np.int64),
-                   np.asarray(sampled, dtype=np.int64), sample_of,
-                   -np.ones((len(sampled), step_cap + 1, 2), dtype=np.int64))
+        return cls(
+            np.zeros((episodes, 2)),
+            np.zeros(episodes, dtype=np.bool_),
+            np.zeros(episodes, dtype=np.int64),
+            -np.ones((episodes, 2), dtype=np.int64),
+            np.asarray(sampled, dtype=np.int64),
+            sample_of,
+            -np.ones((len(sampled), step_cap + 1, 2), dtype=np.int64),
+        )
 
     @property
     def arrays(self) -> LogArrays:
         """The arrays the compiled loops fill, as one argument."""
-        return LogArrays(self.returns, self.collided, self.steps, self.arrival_step,
-                         self.sample_of, self.trajectories)
+        return LogArrays(
+            self.returns,
+            self.collided,
+            self.steps,
+            self.arrival_step,
+            self.sample_of,
+            self.trajectories,
+        )
 
 
 @helper
@@ -485,8 +625,18 @@ def advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k):
 def advance(s, collided, starts, k):
     """:func:`advance_pair` on the :class:`StepArrays` ``s``."""
     s.pos[0], s.pos[1], s.active[0], s.active[1], done = advance_pair(
-        s.pos[0], s.pos[1], s.active[0], s.active[1], s.nxt[0], s.nxt[1], s.reached[0],
-        s.reached[1], collided, starts, k)
+        s.pos[0],
+        s.pos[1],
+        s.active[0],
+        s.active[1],
+        s.nxt[0],
+        s.nxt[1],
+        s.reached[0],
+        s.reached[1],
+        collided,
+        starts,
+        k,
+    )
     return done
 
 
@@ -524,5 +674,15 @@ def joint_bootstrap_pair(collided, g0, g1, on0, on1, n0, n1, starts, n_cells, k)
 @helper
 def joint_bootstrap(collided, s, starts, n_cells, k):
     """:func:`joint_bootstrap_pair` on the :class:`StepArrays` ``s``."""
-    return joint_bootstrap_pair(collided, s.reached[0], s.reached[1], s.active[0], s.active[1],
-                                s.nxt[0], s.nxt[1], starts, n_cells, k)
+    return joint_bootstrap_pair(
+        collided,
+        s.reached[0],
+        s.reached[1],
+        s.active[0],
+        s.active[1],
+        s.nxt[0],
+        s.nxt[1],
+        starts,
+        n_cells,
+        k,
+    )

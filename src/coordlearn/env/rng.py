@@ -114,4 +114,4 @@ def randint(state: np.ndarray, n: int) -> int:
     while True:
         r = np.int64(next_uint32(state) & mask)
         if r < n:
-            return r
+            return int(r)

@@ -2,9 +2,9 @@
 
 IL and JSAL are standard algorithms, so their 18 rows of Tables II and III are evidence
 about the environment the paper ran, not about the new method.  The study runs a grid of
-physically motivated readings of the open points (``reproduction-notes.md``, sections 1
-and 5), each at the full protocol (25 runs x 10,000 episodes) on all nine maps, and scores
-every reading against the IL and JSAL rows only.  CL's and IDL's rows are never read.
+physically motivated readings of the open points (the reproduction notes, ``book/notes.md``,
+sections 1 and 5), each at the full protocol (25 runs x 10,000 episodes) on all nine maps, and
+scores every reading against the IL and JSAL rows only.  CL's and IDL's rows are never read.
 
 **Score.**  For each of the 18 rows and each of the columns Reward, Collision and Step,
 
@@ -35,7 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,10 +45,10 @@ from tqdm import tqdm
 from coordlearn.env.domains import DOMAIN_NAMES
 from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.metrics import summarise_frame
-from coordlearn.params import Parameters
-from coordlearn.experiment.protocol import make_tasks, run_tasks
-from coordlearn.experiment.readings import LITERAL, Reading
+from coordlearn.experiment.protocol import RunSummary, make_tasks, run_tasks
+from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row
 from coordlearn.experiment.reporting import check_writable, paper_tables, write_csv_atomic
+from coordlearn.params import Parameters
 from coordlearn.paths import identification_dir
 
 BASELINES = ("IL", "JSAL")
@@ -58,9 +58,13 @@ FLOORS = {"reward": 0.1, "collision_fraction": 0.01, "steps": 0.1}
 CI = {"reward": "reward_ci95", "collision_fraction": "collision_ci95", "steps": "steps_ci95"}
 
 #: The base of the one-at-a-time grid: the best reading of the notes' first search.
-BASE = LITERAL.dynamics.replace(initial_q=5.0, swap_is_collision=False,
-                                collision_update="bootstrap_next",
-                                jsal_exploration="per_robot", step_metric="mean")
+BASE = LITERAL.dynamics.replace(
+    initial_q=5.0,
+    swap_is_collision=False,
+    collision_update="bootstrap_next",
+    jsal_exploration="per_robot",
+    step_metric="mean",
+)
 
 
 # Fields added after the study's first runs, with the values those runs had.
@@ -82,10 +86,23 @@ class Candidate:
         """Identifies the runs of one domain (Step's metric does not change the runs)."""
         # only the fields that differ from the defaults, so that a new field (with a default
         # that keeps the old behaviour) does not invalidate the runs already stored
-        dyn = {k: v for k, v in asdict(self.dynamics).items()
-               if k != "step_metric" and (k not in _LEGACY_DEFAULTS or v != _LEGACY_DEFAULTS[k])}
-        blob = json.dumps([dyn, self.robot_cells.get(domain), params.runs, params.episodes,
-                           params.averaged_episodes, seed, domain], sort_keys=True)
+        dyn = {
+            k: v
+            for k, v in asdict(self.dynamics).items()
+            if k != "step_metric" and (k not in _LEGACY_DEFAULTS or v != _LEGACY_DEFAULTS[k])
+        }
+        blob = json.dumps(
+            [
+                dyn,
+                self.robot_cells.get(domain),
+                params.runs,
+                params.episodes,
+                params.averaged_episodes,
+                seed,
+                domain,
+            ],
+            sort_keys=True,
+        )
         return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
 
@@ -107,8 +124,11 @@ def grid_candidates() -> list[Candidate]:
     out.append(Candidate("jsal_arrived_fixed", BASE.replace(jsal_arrived="fixed")))
     out.append(Candidate("step_max", BASE.replace(step_metric="max")))
     for cost in (0.05, 0.2):
-        out.append(Candidate(f"move_cost={cost:g},initial_q=0",
-                             BASE.replace(move_cost=cost, initial_q=0.0)))
+        out.append(
+            Candidate(
+                f"move_cost={cost:g},initial_q=0", BASE.replace(move_cost=cost, initial_q=0.0)
+            )
+        )
     out.append(Candidate("move_cost=0.05", BASE.replace(move_cost=0.05)))
     # Q(lambda) baselines, a checked negative of the notes (section 5)
     out.append(Candidate("q_lambda", BASE.replace(baseline_trace=True)))
@@ -137,8 +157,18 @@ def reading_score(scored: pd.DataFrame) -> tuple[float, int]:
 class Study:
     """Runs candidates at the full protocol, reusing runs already stored in ``runs.csv``."""
 
-    RUN_COLUMNS = ["key", "candidate", "domain", "approach", "run", "reward",
-                   "collision_fraction", "steps_max", "steps_mean", "arrived_fraction"]
+    RUN_COLUMNS = [
+        "key",
+        "candidate",
+        "domain",
+        "approach",
+        "run",
+        "reward",
+        "collision_fraction",
+        "steps_max",
+        "steps_mean",
+        "arrived_fraction",
+    ]
 
     def __init__(self, out: str | Path, params: Parameters, seed: int, jobs: int) -> None:
         self.out = check_writable(out)
@@ -151,17 +181,45 @@ class Study:
         keys = {d: cand.run_key(self.params, self.seed, d) for d in domains}
         missing = [d for d in domains if not (self.runs["key"] == keys[d]).any()]
         if missing:
-            tasks = make_tasks(missing, BASELINES, cand.reading(), self.params, self.seed, samples=0,
-                               curve_bin=self.params.episodes)
-            with tqdm(total=len(tasks), desc=cand.name, unit="run", file=sys.stderr,
-                      dynamic_ncols=True, leave=False) as bar:
-                results = run_tasks(tasks, self.jobs, lambda r: bar.update())
-            new = pd.DataFrame([{"key": keys[r.domain], "candidate": cand.name, "domain": r.domain,
-                                 "approach": r.approach, "run": r.run, "reward": r.reward,
-                                 "collision_fraction": r.collision_fraction,
-                                 "steps_max": r.extras["steps_max"],
-                                 "steps_mean": r.extras["steps_mean"],
-                                 "arrived_fraction": r.arrived_fraction} for r in results])
+            tasks = make_tasks(
+                missing,
+                BASELINES,
+                cand.reading(),
+                self.params,
+                self.seed,
+                samples=0,
+                curve_bin=self.params.episodes,
+            )
+            with tqdm(
+                total=len(tasks),
+                desc=cand.name,
+                unit="run",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                leave=False,
+            ) as bar:
+
+                def tick(_: RunSummary) -> None:
+                    bar.update()
+
+                results = run_tasks(tasks, self.jobs, tick)
+            new = pd.DataFrame(
+                [
+                    {
+                        "key": keys[r.domain],
+                        "candidate": cand.name,
+                        "domain": r.domain,
+                        "approach": r.approach,
+                        "run": r.run,
+                        "reward": r.reward,
+                        "collision_fraction": r.collision_fraction,
+                        "steps_max": r.extras["steps_max"],
+                        "steps_mean": r.extras["steps_mean"],
+                        "arrived_fraction": r.arrived_fraction,
+                    }
+                    for r in results
+                ]
+            )
             runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
             write_csv_atomic(runs, self.out / "runs.csv")
             # score from what is stored (6 significant digits), not from the unrounded runs
@@ -171,8 +229,9 @@ class Study:
         return mine
 
     def score(self, cand: Candidate, domains: tuple[str, ...] = DOMAIN_NAMES) -> pd.DataFrame:
-        summary = summarise_frame(self.evaluate(cand, domains),
-                                  steps=f"steps_{cand.dynamics.step_metric}")
+        summary = summarise_frame(
+            self.evaluate(cand, domains), steps=f"steps_{cand.dynamics.step_metric}"
+        )
         paper = paper_tables()
         scored = score_rows(summary, paper[paper["domain"].isin(domains)])
         scored.insert(0, "candidate", cand.name)
@@ -201,32 +260,24 @@ def second_round(scores: pd.DataFrame, candidates: list[Candidate]) -> list[Cand
         diff = BASE.differences(by_name[name].dynamics)
         if set(diff) & set(BASE.differences(first.dynamics)):
             continue  # the same axis as the first change: not a combination
-        out.append(Candidate(f"{first.name}+{name}",
-                             first.dynamics.replace(**{k: v for k, (_, v) in diff.items()})))
+        out.append(
+            Candidate(
+                f"{first.name}+{name}",
+                first.dynamics.replace(**{k: v for k, (_, v) in diff.items()}),
+            )
+        )
     return out
 
 
 def best_dynamics(readings_csv: str | Path) -> DynamicsConfig:
     """The dynamics of the best-scoring reading in a ``readings.csv``."""
     table = pd.read_csv(readings_csv, keep_default_na=False)
-    row = table.sort_values("score").iloc[0]
-    kinds = {f.name: f.type for f in fields(DynamicsConfig)}
-    values = {}
-    for name, kind in kinds.items():
-        v = row[name]
-        if kind in ("bool", bool):
-            v = bool(v) if isinstance(v, (bool, np.bool_)) else str(v) == "True"
-        elif kind in ("int", int):
-            v = int(v)
-        elif kind in ("float", float):
-            v = float(v)
-        else:
-            v = str(v)
-        values[name] = v
-    return DynamicsConfig(**values)
+    return reading_from_row(table.sort_values("score").iloc[0].to_dict()).dynamics
 
 
-def dead_end_pairs(name: str, reading: Reading, limit: int = 12) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+def dead_end_pairs(
+    name: str, reading: Reading, limit: int = 12
+) -> list[tuple[tuple[int, int], tuple[int, int]]]:
     """Pairs of dead-end cells whose shortest path is closest to the path length implied by
     the paper's IL Step column (Step ~ 0.9 + 1.35 x path on the maps with known robot cells)."""
     dom = reading.domain(name)
@@ -236,19 +287,31 @@ def dead_end_pairs(name: str, reading: Reading, limit: int = 12) -> list[tuple[t
     degree = np.array([len({int(t) for t in dom.moves[s] if t != s}) for s in range(dom.n_cells)])
     ends = np.flatnonzero(degree == 1)
     dist = dom.distances
-    pairs = [(abs(dist[a, b] - target), int(a), int(b)) for i, a in enumerate(ends) for b in ends[i + 1:]]
+    pairs = [
+        (abs(dist[a, b] - target), int(a), int(b))
+        for i, a in enumerate(ends)
+        for b in ends[i + 1 :]
+    ]
     pairs.sort()
-    out = []
-    for _, a, b in pairs[:limit]:
-        out.append((tuple(int(x) for x in dom.coords[a]), tuple(int(x) for x in dom.coords[b])))
-    current = (tuple(int(x) for x in dom.coords[dom.starts[0]]), tuple(int(x) for x in dom.coords[dom.starts[1]]))
+    def rc(s: int) -> tuple[int, int]:
+        return int(dom.coords[s, 0]), int(dom.coords[s, 1])
+
+    out = [(rc(a), rc(b)) for _, a, b in pairs[:limit]]
+    current = (rc(dom.starts[0]), rc(dom.starts[1]))
     if current not in out and (current[1], current[0]) not in out:
         out.insert(0, current)
     return out
 
 
-def run_study(out: str | Path = "data/identification", *, runs: int = 25, episodes: int = 10_000,
-              seed: int = 0, jobs: int = 1, stage: str = "all") -> pd.DataFrame:
+def run_study(
+    out: str | Path = "data/identification",
+    *,
+    runs: int = 25,
+    episodes: int = 10_000,
+    seed: int = 0,
+    jobs: int = 1,
+    stage: str = "all",
+) -> pd.DataFrame:
     """Run the grid (and the robot-cell stage); write the CSVs; return the readings table."""
     params = Parameters().replace(runs=runs, episodes=episodes)
     study = Study(out, params, seed, jobs)
@@ -256,7 +319,9 @@ def run_study(out: str | Path = "data/identification", *, runs: int = 25, episod
     readings = []
     candidates = grid_candidates()
     if stage in ("all", "grid"):
-        for cand in tqdm(candidates, desc="readings", unit="reading", file=sys.stderr, dynamic_ncols=True):
+        for cand in tqdm(
+            candidates, desc="readings", unit="reading", file=sys.stderr, dynamic_ncols=True
+        ):
             scored = study.score(cand)
             score, fits = reading_score(scored)
             readings.append({**_config_row(cand), "score": score, "fits": fits})
@@ -280,13 +345,23 @@ def run_study(out: str | Path = "data/identification", *, runs: int = 25, episod
                 score, fits = reading_score(scored)
                 dom = base_reading.domain(name)
                 a, b = dom.cell(*pair[0]), dom.cell(*pair[1])
-                cell_rows.append({"domain": name, "robot1": f"{pair[0]}", "robot2": f"{pair[1]}",
-                                  "shortest_path": int(dom.distances[a, b]),
-                                  "map_file_pair": pair == (tuple(dom.coords[dom.starts[0]]),
-                                                            tuple(dom.coords[dom.starts[1]])),
-                                  "score": score, "fits": fits,
-                                  **{f"{ap}_{c}": float(scored.loc[scored["approach"] == ap, c].iloc[0])
-                                     for ap in BASELINES for c in FLOORS}})
+                cell_rows.append(
+                    {
+                        "domain": name,
+                        "robot1": f"{pair[0]}",
+                        "robot2": f"{pair[1]}",
+                        "shortest_path": int(dom.distances[a, b]),
+                        "map_file_pair": pair
+                        == (tuple(dom.coords[dom.starts[0]]), tuple(dom.coords[dom.starts[1]])),
+                        "score": score,
+                        "fits": fits,
+                        **{
+                            f"{ap}_{c}": float(scored.loc[scored["approach"] == ap, c].iloc[0])
+                            for ap in BASELINES
+                            for c in FLOORS
+                        },
+                    }
+                )
         write_csv_atomic(pd.DataFrame(cell_rows), study.out / "cells.csv")
     path = study.out / "readings.csv"
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
@@ -301,27 +376,15 @@ Z_COLUMNS = ("z_reward", "z_collision_fraction", "z_steps")
 def load_identification(table: str, folder: str | Path | None = None) -> pd.DataFrame:
     """``readings``, ``rows``, ``cells`` or ``runs`` of the identification study (by default
     the committed one)."""
-    return pd.read_csv(Path(folder or identification_dir()) / f"{table}.csv",
-                       keep_default_na=False, na_values=[""])
+    return pd.read_csv(
+        Path(folder or identification_dir()) / f"{table}.csv", keep_default_na=False, na_values=[""]
+    )
 
 
 def candidate_of(readings: pd.DataFrame, dynamics: DynamicsConfig) -> str:
     """The name of the study's candidate whose fields equal ``dynamics``."""
-    want = dynamics.as_dict()
     for _, row in readings.iterrows():
-        values = {}
-        for f in DynamicsConfig.__dataclass_fields__:
-            v, ref = row[f], want[f]
-            if isinstance(ref, bool):
-                v = v if isinstance(v, (bool, np.bool_)) else str(v) == "True"
-            elif isinstance(ref, int):
-                v = int(v)
-            elif isinstance(ref, float):
-                v = float(v)
-            else:
-                v = str(v)
-            values[f] = v
-        if values == want:
+        if reading_from_row(row.to_dict()).dynamics == dynamics:
             return str(row["candidate"])
     raise KeyError("no candidate of the study has these dynamics")
 
@@ -335,35 +398,58 @@ def near_best(readings: pd.DataFrame, margin: float) -> pd.DataFrame:
 
 def row_z(rows: pd.DataFrame, candidates: dict[str, str]) -> pd.DataFrame:
     """Per IL/JSAL row: the z of each column under each named candidate (label -> candidate)."""
-    out = None
+    out: pd.DataFrame | None = None
     for label, cand in candidates.items():
         part = rows[rows["candidate"] == cand][["domain", "approach", *Z_COLUMNS]]
-        part = part.rename(columns={c: f"{label} {c[2:].replace('_fraction', '')}"
-                                    for c in Z_COLUMNS})
+        part = part.rename(
+            columns={c: f"{label} {c[2:].replace('_fraction', '')}" for c in Z_COLUMNS}
+        )
         out = part if out is None else out.merge(part, on=["domain", "approach"])
+    if out is None:
+        raise ValueError("row_z needs at least one candidate")
     return out.reset_index(drop=True)
 
 
 def unfit_rows(rows: pd.DataFrame, threshold: float = 2.0) -> pd.DataFrame:
     """Per row and column: the best z over all candidates, the candidate reaching it and how
     many candidates fit (z <= 2); only the cells whose best z stays above ``threshold``."""
-    long = rows.melt(id_vars=["candidate", "domain", "approach"], value_vars=list(Z_COLUMNS),
-                     var_name="column", value_name="z")
+    long = rows.melt(
+        id_vars=["candidate", "domain", "approach"],
+        value_vars=list(Z_COLUMNS),
+        var_name="column",
+        value_name="z",
+    )
     out = []
     for (d, a, c), g in long.groupby(["domain", "approach", "column"], sort=False):
         i = g["z"].idxmin()
-        out.append({"domain": d, "approach": a, "column": c[2:].replace("_fraction", ""),
-                    "best z": float(g.loc[i, "z"]), "best candidate": g.loc[i, "candidate"],
-                    "candidates fitting": int((g["z"] <= 2).sum())})
+        out.append(
+            {
+                "domain": d,
+                "approach": a,
+                "column": c[2:].replace("_fraction", ""),
+                "best z": float(g.loc[i, "z"]),
+                "best candidate": g.loc[i, "candidate"],
+                "candidates fitting": int((g["z"] <= 2).sum()),
+            }
+        )
     table = pd.DataFrame(out)
-    return (table[table["best z"] > threshold].sort_values("best z", ascending=False)
-            .reset_index(drop=True))
+    return (
+        table[table["best z"] > threshold]
+        .sort_values("best z", ascending=False)
+        .reset_index(drop=True)
+    )
 
 
 def main(args) -> int:
     """``coordlearn identify``: run the study and print the readings, best first."""
-    table = run_study(args.out, runs=args.runs, episodes=args.episodes, seed=args.seed,
-                      jobs=args.jobs, stage=args.stage)
+    table = run_study(
+        args.out,
+        runs=args.runs,
+        episodes=args.episodes,
+        seed=args.seed,
+        jobs=args.jobs,
+        stage=args.stage,
+    )
     if len(table):
         cols = ["candidate", "score", "fits"]
         print(table.sort_values("score")[cols].to_string(index=False))
@@ -371,6 +457,18 @@ def main(args) -> int:
     return 0
 
 
-__all__ = ["BASE", "Candidate", "Z_COLUMNS", "candidate_of", "grid_candidates",
-           "load_identification", "near_best", "reading_score", "row_z", "run_study",
-           "score_rows", "second_round", "unfit_rows"]
+__all__ = [
+    "BASE",
+    "Candidate",
+    "Z_COLUMNS",
+    "candidate_of",
+    "grid_candidates",
+    "load_identification",
+    "near_best",
+    "reading_score",
+    "row_z",
+    "run_study",
+    "score_rows",
+    "second_round",
+    "unfit_rows",
+]

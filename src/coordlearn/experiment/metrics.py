@@ -40,7 +40,9 @@ def run_metrics(log: EpisodeLog, window: int, step_metric: str = "max") -> RunMe
     arrival = log.arrival_step[last]
     both = (arrival >= 0).all(axis=1) & ~collided
     if both.any():
-        per_episode = arrival[both].max(axis=1) if step_metric == "max" else arrival[both].mean(axis=1)
+        per_episode = (
+            arrival[both].max(axis=1) if step_metric == "max" else arrival[both].mean(axis=1)
+        )
         steps = float(per_episode.mean())
     else:
         steps = math.nan
@@ -70,8 +72,11 @@ def learning_curve(log: EpisodeLog, bin_size: int) -> tuple[np.ndarray, np.ndarr
 
 
 #: The table measures with an interval, each with the name of its half-width column.
-_INTERVALS = (("reward", "reward_ci95"), ("collision_fraction", "collision_ci95"),
-              ("steps", "steps_ci95"))
+_INTERVALS = (
+    ("reward", "reward_ci95"),
+    ("collision_fraction", "collision_ci95"),
+    ("steps", "steps_ci95"),
+)
 
 
 def summarise_frame(runs: pd.DataFrame, steps: str = "steps") -> pd.DataFrame:
@@ -97,6 +102,10 @@ def summarise_frame(runs: pd.DataFrame, steps: str = "steps") -> pd.DataFrame:
             column = steps if measure == "steps" else measure
             row[measure], row[ci] = mean_ci95(g[column].to_numpy())
         rows.append(row)
-    columns = ["domain", "approach", *(("states", "actions", "q_values") if counts else ()),
-               *(c for pair in _INTERVALS for c in pair)]
+    columns = [
+        "domain",
+        "approach",
+        *(("states", "actions", "q_values") if counts else ()),
+        *(c for pair in _INTERVALS for c in pair),
+    ]
     return pd.DataFrame(rows, columns=columns)

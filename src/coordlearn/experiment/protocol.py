@@ -10,22 +10,33 @@ whose trajectories are kept (Fig. 6).
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
 
-from coordlearn.learners import get_spec
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.env.dynamics import STEP_METRICS
 from coordlearn.experiment.metrics import learning_curve, run_metrics, summarise_frame
-from coordlearn.params import Parameters
 from coordlearn.experiment.readings import Reading, get_reading
+from coordlearn.learners import get_spec
+from coordlearn.params import Parameters
 
-SUMMARY_COLUMNS = ("domain", "approach", "states", "actions", "q_values", "reward",
-                   "reward_ci95", "collision_fraction", "collision_ci95", "steps", "steps_ci95")
+SUMMARY_COLUMNS = (
+    "domain",
+    "approach",
+    "states",
+    "actions",
+    "q_values",
+    "reward",
+    "reward_ci95",
+    "collision_fraction",
+    "collision_ci95",
+    "steps",
+    "steps_ci95",
+)
 
 
 @dataclass(frozen=True)
@@ -65,8 +76,9 @@ class RunSummary:
     trajectories: np.ndarray = field(repr=False)
 
 
-def run_seeds(seed: int, runs: int, episodes: int, window: int,
-              samples: int) -> list[tuple[int, tuple[int, ...]]]:
+def run_seeds(
+    seed: int, runs: int, episodes: int, window: int, samples: int
+) -> list[tuple[int, tuple[int, ...]]]:
     """For each run: the compiled loop's seed and the sampled episodes of the last window."""
     out = []
     for child in np.random.SeedSequence(seed).spawn(runs):
@@ -82,41 +94,73 @@ def execute(task: Task) -> RunSummary:
     """Run one task (in this or a worker process)."""
     domain = task.reading.domain(task.domain)
     approach = task.reading.approach(task.approach)
-    result = approach.run(domain, task.params, task.reading.dynamics, task.seed,
-                          np.array(task.sampled, dtype=np.int64))
+    result = approach.run(
+        domain,
+        task.params,
+        task.reading.dynamics,
+        task.seed,
+        np.array(task.sampled, dtype=np.int64),
+    )
     window = task.params.averaged_episodes
     m = run_metrics(result.log, window, task.reading.dynamics.step_metric)
     # both Step readings are kept, so that the identification can score either from one run
-    extras = {f"steps_{metric}": run_metrics(result.log, window, metric).steps
-              for metric in STEP_METRICS}
+    extras = {
+        f"steps_{metric}": run_metrics(result.log, window, metric).steps for metric in STEP_METRICS
+    }
     extras.update(result.extras)
     _, curve_r, curve_c = learning_curve(result.log, task.curve_bin)
-    return RunSummary(task.domain, task.approach, task.run, task.seed, m.reward,
-                      m.collision_fraction, m.steps, m.arrived_fraction, float(result.states),
-                      float(result.actions), float(result.q_values), extras,
-                      curve_r, curve_c, result.independent_degree,
-                      result.log.sampled, result.log.trajectories)
+    return RunSummary(
+        task.domain,
+        task.approach,
+        task.run,
+        task.seed,
+        m.reward,
+        m.collision_fraction,
+        m.steps,
+        m.arrived_fraction,
+        float(result.states),
+        float(result.actions),
+        float(result.q_values),
+        extras,
+        curve_r,
+        curve_c,
+        result.independent_degree,
+        result.log.sampled,
+        result.log.trajectories,
+    )
 
 
-def make_tasks(domains: Sequence[str], approaches: Sequence[str], reading: Reading,
-               params: Parameters, seed: int, samples: int = 50, curve_bin: int = 10) -> list[Task]:
+def make_tasks(
+    domains: Sequence[str],
+    approaches: Sequence[str],
+    reading: Reading,
+    params: Parameters,
+    seed: int,
+    samples: int = 50,
+    curve_bin: int = 10,
+) -> list[Task]:
     """All runs of every (domain, approach) cell; each cell uses the same master seed."""
     seeds = run_seeds(seed, params.runs, params.episodes, params.averaged_episodes, samples)
-    return [Task(d, a, reading, params, r, s, sampled, curve_bin)
-            for d in domains for a in approaches for r, (s, sampled) in enumerate(seeds)]
+    return [
+        Task(d, a, reading, params, r, s, sampled, curve_bin)
+        for d in domains
+        for a in approaches
+        for r, (s, sampled) in enumerate(seeds)
+    ]
 
 
-def run_tasks(tasks: Sequence[Task], jobs: int = 1,
-              progress: Callable[[RunSummary], None] | None = None) -> list[RunSummary]:
+def run_tasks(
+    tasks: Sequence[Task], jobs: int = 1, progress: Callable[[RunSummary], None] | None = None
+) -> list[RunSummary]:
     """Run tasks on ``jobs`` processes; results come back in task order."""
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
     results: list[RunSummary | None] = [None] * len(tasks)
     if jobs == 1 or len(tasks) == 1:
         for i, t in enumerate(tasks):
-            results[i] = execute(t)
+            done = results[i] = execute(t)
             if progress:
-                progress(results[i])
+                progress(done)
     else:
         # Import every approach's module before forking, so that all workers run the code
         # this process loaded, even if the files change while the work goes on.
@@ -127,10 +171,9 @@ def run_tasks(tasks: Sequence[Task], jobs: int = 1,
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
             futures = {pool.submit(execute, tasks[i]): i for i in order}
             for fut in as_completed(futures):
-                i = futures[fut]
-                results[i] = fut.result()
+                done = results[futures[fut]] = fut.result()
                 if progress:
-                    progress(results[i])
+                    progress(done)
     return [r for r in results if r is not None]
 
 
@@ -147,11 +190,29 @@ def summarise(runs: Iterable[RunSummary]) -> list[dict[str, object]]:
     # each cell's runs by run index, so that a mean does not depend on the order in which
     # the worker processes finished
     frame = pd.DataFrame(
-        [{"domain": r.domain, "approach": r.approach, "states": r.states, "q_values": r.q_values,
-          "reward": r.reward, "collision_fraction": r.collision_fraction, "steps": r.steps}
-         for rs in cells.values() for r in sorted(rs, key=lambda r: r.run)],
-        columns=["domain", "approach", "states", "q_values", "reward", "collision_fraction",
-                 "steps"])
+        [
+            {
+                "domain": r.domain,
+                "approach": r.approach,
+                "states": r.states,
+                "q_values": r.q_values,
+                "reward": r.reward,
+                "collision_fraction": r.collision_fraction,
+                "steps": r.steps,
+            }
+            for rs in cells.values()
+            for r in sorted(rs, key=lambda r: r.run)
+        ],
+        columns=[
+            "domain",
+            "approach",
+            "states",
+            "q_values",
+            "reward",
+            "collision_fraction",
+            "steps",
+        ],
+    )
     return summarise_frame(frame).to_dict("records")
 
 
@@ -166,11 +227,20 @@ class ExperimentResult:
     curve_bin: int
 
 
-def run_experiment(domain: str | Sequence[str], approach: str | Sequence[str], runs: int = 25,
-                   episodes: int = 10_000, seed: int = 0, *, reading: str | Reading = "identified",
-                   params: Parameters | None = None, jobs: int = 1, samples: int = 50,
-                   curve_bin: int = 10,
-                   progress: Callable[[RunSummary], None] | None = None) -> ExperimentResult:
+def run_experiment(
+    domain: str | Sequence[str],
+    approach: str | Sequence[str],
+    runs: int = 25,
+    episodes: int = 10_000,
+    seed: int = 0,
+    *,
+    reading: str | Reading = "identified",
+    params: Parameters | None = None,
+    jobs: int = 1,
+    samples: int = 50,
+    curve_bin: int = 10,
+    progress: Callable[[RunSummary], None] | None = None,
+) -> ExperimentResult:
     """Run the paper's protocol for one or more domains and approaches.
 
     Args:
@@ -190,12 +260,23 @@ def run_experiment(domain: str | Sequence[str], approach: str | Sequence[str], r
     rd = get_reading(reading) if isinstance(reading, str) else reading
     params = (params or Parameters()).replace(runs=runs, episodes=episodes)
     if curve_bin < 1 or params.episodes % curve_bin:
-        raise ValueError(f"curve_bin must divide the number of episodes ({params.episodes}), got {curve_bin}")
+        raise ValueError(
+            f"curve_bin must divide the number of episodes ({params.episodes}), got {curve_bin}"
+        )
     tasks = make_tasks(domains, approaches, rd, params, seed, samples, curve_bin)
     results = run_tasks(tasks, jobs, progress)
     return ExperimentResult(results, summarise(results), rd, params, curve_bin)
 
 
-__all__ = ["DOMAIN_NAMES", "ExperimentResult", "RunSummary",
-           "SUMMARY_COLUMNS", "Task", "make_tasks", "run_experiment", "run_seeds",
-           "run_tasks", "summarise"]
+__all__ = [
+    "DOMAIN_NAMES",
+    "ExperimentResult",
+    "RunSummary",
+    "SUMMARY_COLUMNS",
+    "Task",
+    "make_tasks",
+    "run_experiment",
+    "run_seeds",
+    "run_tasks",
+    "summarise",
+]

@@ -104,11 +104,12 @@ class Reading:
     def fields(self) -> dict[str, Any]:
         """Every open point as ``{"group.name": value}``, plus ``robot_cells`` (JSON)."""
         out = {f"{op.group}.{op.name}": value for op, value in self.settings()}
-        out["robot_cells"] = (json.dumps(self.robot_cells, sort_keys=True)
-                              if self.robot_cells else "")
+        out["robot_cells"] = (
+            json.dumps(self.robot_cells, sort_keys=True) if self.robot_cells else ""
+        )
         return out
 
-    def replace(self, name: str | None = None, **values: Any) -> "Reading":
+    def replace(self, name: str | None = None, **values: Any) -> Reading:
         """A copy with some open points changed, named by field (``step_cap``) or by group
         and field (``environment.step_cap``, ``idl.decay``); values are coerced to the
         field's type, so strings read from a file work."""
@@ -131,18 +132,24 @@ class Reading:
             learner[group] = dataclasses.replace(self.options(group), **changes)
             if learner[group] == defaults[group]:  # keep equal readings equal
                 del learner[group]
-        return Reading(self.name if name is None else name, self.dynamics.replace(**dyn),
-                       dict(cells), learner)
+        return Reading(
+            self.name if name is None else name, self.dynamics.replace(**dyn), dict(cells), learner
+        )
 
     @property
     def departures(self) -> tuple[str, ...]:
         """Each way in which this reading departs from the literal one, in words."""
         literal = {(op.group, op.name): value for op, value in LITERAL.settings()}
-        out = [op.describe(value) for op, value in _field_order(self)
-               if value != literal[op.group, op.name]]
+        out = [
+            op.describe(value)
+            for op, value in _field_order(self)
+            if value != literal[op.group, op.name]
+        ]
         for dom, (r1, r2) in sorted(self.robot_cells.items()):
-            out.append(f"{dom}: the robots start at {r1} and {r2} (row, col) instead of the "
-                       "map file's cells")
+            out.append(
+                f"{dom}: the robots start at {r1} and {r2} (row, col) instead of the "
+                "map file's cells"
+            )
         return tuple(out)
 
 
@@ -159,8 +166,10 @@ def _robot_cells(value: Any) -> RobotCells:
         raw = json.loads(value)
     else:
         raw = value or {}
-    return {str(d): (tuple(int(x) for x in pair[0]), tuple(int(x) for x in pair[1]))
-            for d, pair in raw.items()}
+    return {
+        str(d): ((int(pair[0][0]), int(pair[0][1])), (int(pair[1][0]), int(pair[1][1])))
+        for d, pair in raw.items()
+    }
 
 
 def resolve(key: str) -> OpenPoint:
@@ -174,8 +183,9 @@ def resolve(key: str) -> OpenPoint:
     if not hits:
         known = ", ".join(f"{op.group}.{op.name}" for op in points)
         raise KeyError(f"unknown open point {key!r}; choose from {known}")
-    raise KeyError(f"{key!r} is ambiguous: say "
-                   + " or ".join(f"{op.group}.{op.name}" for op in hits))
+    raise KeyError(
+        f"{key!r} is ambiguous: say " + " or ".join(f"{op.group}.{op.name}" for op in hits)
+    )
 
 
 def reading_from_row(row: Mapping[str, Any], name: str | None = None) -> Reading:
@@ -183,7 +193,8 @@ def reading_from_row(row: Mapping[str, Any], name: str | None = None) -> Reading
     ``group.name``) and optionally ``robot_cells`` (JSON); other columns are ignored and
     missing open points keep the literal value."""
     known = {op.name for op, _ in LITERAL.settings()} | {
-        f"{op.group}.{op.name}" for op, _ in LITERAL.settings()}
+        f"{op.group}.{op.name}" for op, _ in LITERAL.settings()
+    }
     values = {k: v for k, v in row.items() if k in known or k == "robot_cells"}
     if "robot_cells" in values and pd.isna(values["robot_cells"]):
         values["robot_cells"] = ""
@@ -206,29 +217,64 @@ def grid(base: Reading, factors: Mapping[str, Sequence[Any]]) -> list[Reading]:
 #: where it is implemented, evidence).  With the open points' fields they make the book's
 #: table of open points.
 FIXED_DECISIONS: tuple[dict[str, str], ...] = (
-    dict(group="metric", section="1", point="Reward column",
-         decision="mean of the two robots' undiscounted returns", where="metrics",
-         evidence="[tables] the optimum is 'a bit lower than 20', not 40"),
-    dict(group="metric", section="1", point="Collision column",
-         decision="fraction of episodes with a collision", where="metrics",
-         evidence="[tables] values such as 0.65"),
-    dict(group="metric", section="1", point="Step averaged over",
-         decision="episodes where both arrive without a collision", where="metrics",
-         evidence="[paper] Section V-B"),
-    dict(group="metric", section="1", point="95% interval",
-         decision="mean ± t(0.975, 24) s / sqrt(25)", where="metrics.mean_ci95",
-         evidence="[choice] the usual interval of a mean over 25 runs"),
-    dict(group="idl", section="2", point="Alg. 2 lines 5 and 14 (<= tau vs < tau)",
-         decision="coordinate when xi <= tau and the other robot is perceived; line 14 = "
-                  "'the action came from Q_c'",
-         where="idl_loop", evidence="[choice] the notes' reading of line 14"),
-    dict(group="idl", section="2", point="Alg. 2 lines 15-16",
-         decision="Q_c updated when the action came from Q_c, else Q_i; both bootstrap from "
-                  "max Q_i(s_i')",
-         where="idl_loop", evidence="[paper] Fig. 3"),
-    dict(group="cl", section="4", point="CL itself",
-         decision="a reconstruction (notes, section 4)", where="learners.cl",
-         evidence="[paper] refs. [36], [43] not public"),
+    dict(
+        group="metric",
+        section="1",
+        point="Reward column",
+        decision="mean of the two robots' undiscounted returns",
+        where="metrics",
+        evidence="[tables] the optimum is 'a bit lower than 20', not 40",
+    ),
+    dict(
+        group="metric",
+        section="1",
+        point="Collision column",
+        decision="fraction of episodes with a collision",
+        where="metrics",
+        evidence="[tables] values such as 0.65",
+    ),
+    dict(
+        group="metric",
+        section="1",
+        point="Step averaged over",
+        decision="episodes where both arrive without a collision",
+        where="metrics",
+        evidence="[paper] Section V-B",
+    ),
+    dict(
+        group="metric",
+        section="1",
+        point="95% interval",
+        decision="mean ± t(0.975, 24) s / sqrt(25)",
+        where="metrics.mean_ci95",
+        evidence="[choice] the usual interval of a mean over 25 runs",
+    ),
+    dict(
+        group="idl",
+        section="2",
+        point="Alg. 2 lines 5 and 14 (<= tau vs < tau)",
+        decision="coordinate when xi <= tau and the other robot is perceived; line 14 = "
+        "'the action came from Q_c'",
+        where="idl_loop",
+        evidence="[choice] the notes' reading of line 14",
+    ),
+    dict(
+        group="idl",
+        section="2",
+        point="Alg. 2 lines 15-16",
+        decision="Q_c updated when the action came from Q_c, else Q_i; both bootstrap from "
+        "max Q_i(s_i')",
+        where="idl_loop",
+        evidence="[paper] Fig. 3",
+    ),
+    dict(
+        group="cl",
+        section="4",
+        point="CL itself",
+        decision="a reconstruction (notes, section 4)",
+        where="learners.cl",
+        evidence="[paper] refs. [36], [43] not public",
+    ),
 )
 
 
@@ -238,21 +284,38 @@ def open_points_table(readings: Sequence[Reading]) -> pd.DataFrame:
     evidence, the study candidates that bear on it, and whether the rule is invented."""
     rows = []
     settings = [{(op.group, op.name): (op, v) for op, v in r.settings()} for r in readings]
-    for group in sorted({op.group for op, _ in settings[0].values()} | {
-            d["group"] for d in FIXED_DECISIONS}, key=_group_rank):
+    for group in sorted(
+        {op.group for op, _ in settings[0].values()} | {d["group"] for d in FIXED_DECISIONS},
+        key=_group_rank,
+    ):
         for fixed in (d for d in FIXED_DECISIONS if d["group"] == group):
-            row = {"group": group, "section": fixed["section"], "point": fixed["point"]}
+            row: dict[str, Any] = {
+                "group": group,
+                "section": fixed["section"],
+                "point": fixed["point"],
+            }
             row.update({r.name: fixed["decision"] for r in readings})
-            row.update(parameter=f"fixed ({fixed['where']})", evidence=fixed["evidence"],
-                       study=(), invented=False)
+            row.update(
+                parameter=f"fixed ({fixed['where']})",
+                evidence=fixed["evidence"],
+                study=(),
+                invented=False,
+            )
             rows.append(row)
         for op, _ in (pair for pair in settings[0].values() if pair[0].group == group):
-            owner = ("DynamicsConfig" if group not in option_groups()
-                     else type(readings[0].options(group)).__name__)
-            row = {"group": group, "section": op.section, "point": op.point}
+            owner = (
+                "DynamicsConfig"
+                if group not in option_groups()
+                else type(readings[0].options(group)).__name__
+            )
+            row = {"group": group, "section": op.section, "point": op.point}  # same columns
             row.update({r.name: str(s[op.group, op.name][1]) for r, s in zip(readings, settings)})
-            row.update(parameter=f"{owner}.{op.name}", evidence=op.evidence, study=op.study,
-                       invented=op.invented)
+            row.update(
+                parameter=f"{owner}.{op.name}",
+                evidence=op.evidence,
+                study=op.study,
+                invented=op.invented,
+            )
             rows.append(row)
     return pd.DataFrame(rows)
 

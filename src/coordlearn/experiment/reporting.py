@@ -25,8 +25,14 @@ from coordlearn.env.domains import load_domain
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
 from coordlearn.paths import paper_tables_csv
 
-OUTPUT_FILES = ("summary.csv", "runs.csv", "curves.csv", "independent_degrees.csv",
-                "trajectories.csv", "transitions.csv")
+OUTPUT_FILES = (
+    "summary.csv",
+    "runs.csv",
+    "curves.csv",
+    "independent_degrees.csv",
+    "trajectories.csv",
+    "transitions.csv",
+)
 
 
 class OutputError(OSError):
@@ -41,7 +47,9 @@ def check_writable(folder: str | Path) -> Path:
         with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
             pass
     except OSError as exc:
-        raise OutputError(f"cannot write to the output folder {out}: {exc.strerror or exc}") from None
+        raise OutputError(
+            f"cannot write to the output folder {out}: {exc.strerror or exc}"
+        ) from None
     return out
 
 
@@ -66,10 +74,19 @@ def summary_frame(result: ExperimentResult) -> pd.DataFrame:
 def runs_frame(result: ExperimentResult) -> pd.DataFrame:
     rows = []
     for r in result.runs:
-        row = {"domain": r.domain, "approach": r.approach, "run": r.run, "seed": r.seed,
-               "reward": r.reward, "collision_fraction": r.collision_fraction, "steps": r.steps,
-               "arrived_fraction": r.arrived_fraction, "states": r.states,
-               "actions": r.actions, "q_values": r.q_values}
+        row = {
+            "domain": r.domain,
+            "approach": r.approach,
+            "run": r.run,
+            "seed": r.seed,
+            "reward": r.reward,
+            "collision_fraction": r.collision_fraction,
+            "steps": r.steps,
+            "arrived_fraction": r.arrived_fraction,
+            "states": r.states,
+            "actions": r.actions,
+            "q_values": r.q_values,
+        }
         row.update(r.extras)
         rows.append(row)
     return pd.DataFrame(rows)
@@ -84,10 +101,22 @@ def curves_frame(result: ExperimentResult) -> pd.DataFrame:
         reward = np.mean([r.curve_reward for r in rs], axis=0)
         coll = np.mean([r.curve_collision for r in rs], axis=0)
         episode = np.arange(1, len(reward) + 1) * result.curve_bin
-        frames.append(pd.DataFrame({"domain": d, "approach": a, "episode": episode,
-                                    "reward": reward, "collision_fraction": coll}))
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["domain", "approach", "episode", "reward", "collision_fraction"])
+        frames.append(
+            pd.DataFrame(
+                {
+                    "domain": d,
+                    "approach": a,
+                    "episode": episode,
+                    "reward": reward,
+                    "collision_fraction": coll,
+                }
+            )
+        )
+    return (
+        pd.concat(frames, ignore_index=True)
+        if frames
+        else pd.DataFrame(columns=["domain", "approach", "episode", "reward", "collision_fraction"])
+    )
 
 
 def independent_degrees_frame(result: ExperimentResult) -> pd.DataFrame:
@@ -100,10 +129,19 @@ def independent_degrees_frame(result: ExperimentResult) -> pd.DataFrame:
         xi = np.mean(xs, axis=0)
         dom = load_domain(d)
         for robot in range(2):
-            frames.append(pd.DataFrame({"domain": d, "approach": a, "robot": robot + 1,
-                                        "cell": np.arange(dom.n_cells), "row": dom.coords[:, 0],
-                                        "col": dom.coords[:, 1],
-                                        "independent_degree": xi[robot]}))
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "domain": d,
+                        "approach": a,
+                        "robot": robot + 1,
+                        "cell": np.arange(dom.n_cells),
+                        "row": dom.coords[:, 0],
+                        "col": dom.coords[:, 1],
+                        "independent_degree": xi[robot],
+                    }
+                )
+            )
     cols = ["domain", "approach", "robot", "cell", "row", "col", "independent_degree"]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=cols)
 
@@ -119,10 +157,19 @@ def trajectories_frame(result: ExperimentResult, domains: set[str] | None = None
         for k, ep in enumerate(r.sampled):
             on = (traj[k] >= 0).any(axis=1)
             t = np.flatnonzero(on)
-            frames.append(pd.DataFrame({"domain": r.domain, "approach": r.approach,
-                                        "run": r.run, "episode": int(ep) + 1, "t": t,
-                                        "robot1_cell": traj[k, t, 0],
-                                        "robot2_cell": traj[k, t, 1]}))
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "domain": r.domain,
+                        "approach": r.approach,
+                        "run": r.run,
+                        "episode": int(ep) + 1,
+                        "t": t,
+                        "robot1_cell": traj[k, t, 0],
+                        "robot2_cell": traj[k, t, 1],
+                    }
+                )
+            )
     cols = ["domain", "approach", "run", "episode", "t", "robot1_cell", "robot2_cell"]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=cols)
 
@@ -144,21 +191,43 @@ def transitions_frame(trajectories: pd.DataFrame) -> pd.DataFrame:
     for robot in (1, 2):
         frm, to = trajectories[f"robot{robot}_cell"], following[f"robot{robot}_cell"]
         ok = (frm >= 0) & (to >= 0)
-        parts.append(pd.DataFrame({"domain": trajectories["domain"][ok],
-                                   "approach": trajectories["approach"][ok], "robot": robot,
-                                   "from_cell": frm[ok].astype(int), "to_cell": to[ok].astype(int)}))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "domain": trajectories["domain"][ok],
+                    "approach": trajectories["approach"][ok],
+                    "robot": robot,
+                    "from_cell": frm[ok].astype(int),
+                    "to_cell": to[ok].astype(int),
+                }
+            )
+        )
     last = trajectories.groupby(keys, sort=False).tail(1)
     hit = last[(last["robot1_cell"] == last["robot2_cell"]) & (last["robot1_cell"] >= 0)]
-    parts.append(pd.DataFrame({"domain": hit["domain"], "approach": hit["approach"], "robot": 0,
-                               "from_cell": hit["robot1_cell"], "to_cell": hit["robot1_cell"]}))
+    parts.append(
+        pd.DataFrame(
+            {
+                "domain": hit["domain"],
+                "approach": hit["approach"],
+                "robot": 0,
+                "from_cell": hit["robot1_cell"],
+                "to_cell": hit["robot1_cell"],
+            }
+        )
+    )
     counts = pd.concat(parts).groupby(cols, sort=True).size().reset_index(name="count")
-    episodes = trajectories.groupby(["domain", "approach"])[["run", "episode"]].apply(
-        lambda g: len(g.drop_duplicates())).rename("episodes").reset_index()
+    episodes = (
+        trajectories.groupby(["domain", "approach"])[["run", "episode"]]
+        .apply(lambda g: len(g.drop_duplicates()))
+        .rename("episodes")
+        .reset_index()
+    )
     return counts.merge(episodes, on=["domain", "approach"], how="left")
 
 
-def write_results(result: ExperimentResult, folder: str | Path,
-                  trajectory_domains: set[str] | None = None) -> list[Path]:
+def write_results(
+    result: ExperimentResult, folder: str | Path, trajectory_domains: set[str] | None = None
+) -> list[Path]:
     """Write the CSV files of :data:`OUTPUT_FILES` into ``folder``; returns their paths."""
     out = check_writable(folder)
     trajectories = trajectories_frame(result, trajectory_domains)

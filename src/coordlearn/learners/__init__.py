@@ -14,8 +14,15 @@ import importlib
 import pkgutil
 
 from coordlearn.learners.base import Approach, Context, RunResult
-from coordlearn.learners.registry import (ApproachSpec, approach_names, get_approach,
-                                          get_spec, register, specs, unregister)
+from coordlearn.learners.registry import (
+    ApproachSpec,
+    approach_names,
+    get_approach,
+    get_spec,
+    register,
+    specs,
+    unregister,
+)
 
 #: Modules of this folder that hold shared machinery rather than an approach.
 _NOT_APPROACHES = {"base", "registry", "traces"}
@@ -24,5 +31,15 @@ for _module in pkgutil.iter_modules(__path__):
     if _module.name not in _NOT_APPROACHES and not _module.name.startswith("_"):
         importlib.import_module(f"{__name__}.{_module.name}")
 
-__all__ = ["Approach", "ApproachSpec", "Context", "RunResult", "approach_names",
-           "get_approach", "get_spec", "register", "specs", "unregister"]
+__all__ = [
+    "Approach",
+    "ApproachSpec",
+    "Context",
+    "RunResult",
+    "approach_names",
+    "get_approach",
+    "get_spec",
+    "register",
+    "specs",
+    "unregister",
+]

@@ -13,10 +13,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from coordlearn.env.domains import Domain
 from coordlearn.env import rng
-from coordlearn.env.dynamics import (DynamicsConfig, EpisodeLog, Kernel, World, kernel_args,
-                                     ordered_moves)
+from coordlearn.env.domains import Domain
+from coordlearn.env.dynamics import (
+    DynamicsConfig,
+    EpisodeLog,
+    Kernel,
+    World,
+    kernel_args,
+    ordered_moves,
+)
 from coordlearn.params import Parameters
 
 
@@ -27,7 +33,7 @@ class RunResult:
     Attributes:
         log: the per-episode records (:class:`~coordlearn.dynamics.EpisodeLog`).
         states, actions, q_values: the table sizes as Tables II and III count them
-            (``reproduction-notes.md``, section 3), per robot.
+            (the reproduction notes, ``book/notes.md``, section 3), per robot.
         independent_degree: ``(2, N)``, each robot's final independent degree xi per cell
             (IDL), or 1 - [cell is coordinated] (CL); None for IL and JSAL.
         extras: other per-run figures (for example CL's coordinated-region size).
@@ -79,14 +85,29 @@ class Context:
         return self.world.goals
 
     @classmethod
-    def make(cls, domain: Domain, params: Parameters, dynamics: DynamicsConfig, seed: int,
-             sampled: np.ndarray) -> "Context":
-        world = World(ordered_moves(domain.moves, dynamics.action_order),
-                      np.array(domain.starts, dtype=np.int64),
-                      np.array(domain.goals, dtype=np.int64))
-        return cls(domain, params, dynamics, kernel_args(params, dynamics), world, int(seed),
-                   EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled),
-                   rng.stream(int(seed)))
+    def make(
+        cls,
+        domain: Domain,
+        params: Parameters,
+        dynamics: DynamicsConfig,
+        seed: int,
+        sampled: np.ndarray,
+    ) -> Context:
+        world = World(
+            ordered_moves(domain.moves, dynamics.action_order),
+            np.array(domain.starts, dtype=np.int64),
+            np.array(domain.goals, dtype=np.int64),
+        )
+        return cls(
+            domain,
+            params,
+            dynamics,
+            kernel_args(params, dynamics),
+            world,
+            int(seed),
+            EpisodeLog.allocate(params.episodes, dynamics.step_cap, sampled),
+            rng.stream(int(seed)),
+        )
 
 
 class Approach(abc.ABC):
@@ -94,8 +115,14 @@ class Approach(abc.ABC):
 
     name: ClassVar[str]
 
-    def run(self, domain: Domain, params: Parameters, dynamics: DynamicsConfig, seed: int,
-            sampled: np.ndarray | None = None) -> RunResult:
+    def run(
+        self,
+        domain: Domain,
+        params: Parameters,
+        dynamics: DynamicsConfig,
+        seed: int,
+        sampled: np.ndarray | None = None,
+    ) -> RunResult:
         """Learn for ``params.episodes`` episodes from ``seed`` (a 32-bit integer).
 
         ``sampled`` lists the episodes whose trajectories are recorded (for Fig. 6).

@@ -3,7 +3,8 @@
 **A reconstruction.**  The paper's benchmark CL is its references [36] (Yu, Zhang & Ren,
 Concurrency and Computation: Practice and Experience 26(1), 2014) and [43] (AI 2011, LNAI
 7106), whose full text is not public here.  This module rebuilds it from what the paper says
-(``reproduction-notes.md``, section 4) and from the counts of Tables II/III (section 3),
+(the reproduction notes, ``book/notes.md``, section 4) and from the counts of Tables II/III
+(section 3),
 behind the same :class:`~.base.Approach` interface, so that a more faithful version can
 replace it without touching anything else.  What the paper states: CL first learns
 independently for N_off = 1,000 episodes while collecting statistics; a statistical method
@@ -70,7 +71,7 @@ collided in, which is then created too, so up to c^2 (not c (c - 1)) joint state
 Q_i is kept for the cells of C too (the fallback of 4 and the independent bootstrap values
 need it); the counts below follow the tables, which do not count it.
 
-**Counts** (the tables' formula, ``reproduction-notes.md`` section 3), with N free cells and
+**Counts** (the tables' formula, the reproduction notes' section 3), with N free cells and
 c = |C|: States = N - c + c^2 / 2 (c local states replaced by c^2 joint states counted half per
 robot), Q values = 4 (N - c) + (created joint entries) / 2, Actions = Q values / States.
 
@@ -96,19 +97,32 @@ episodes), and the peak is found from a handful of counts.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+
 from coordlearn.compiled import helper, loop
-from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
-                                     epsilon_greedy, greedy, joint_bootstrap, record_step,
-                                     row_max, start_episode, td_target)
 from coordlearn.env import rng
-from coordlearn.open_points import open_point
-from coordlearn.params import check_choices
+from coordlearn.env.dynamics import (
+    NO_UPDATE,
+    StepArrays,
+    advance,
+    bootstrap_cell,
+    env_step,
+    epsilon_greedy,
+    greedy,
+    joint_bootstrap,
+    record_step,
+    row_max,
+    start_episode,
+    td_target,
+)
 from coordlearn.learners.base import Approach, Context, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.open_points import open_point
+from coordlearn.params import check_choices
 
 #: How the centres are read off the off-line collision counts (threshold delta).
 CENTRE_RULES = ("peak", "cover", "mass", "share_total", "share_max")
@@ -143,34 +157,65 @@ class CLOptions:
     """
 
     centre_rule: str = open_point(
-        "peak", group="cl", section="4", point="CL's centres of coordinated states",
-        wording="CL's centres follow the {} rule", values=CENTRE_RULES,
-        evidence="[tables] gives HG's c = 3 / 9 in 25 of 25 seeds (cl module)")
+        "peak",
+        group="cl",
+        section="4",
+        point="CL's centres of coordinated states",
+        wording="CL's centres follow the {} rule",
+        values=CENTRE_RULES,
+        evidence="[tables] gives HG's c = 3 / 9 in 25 of 25 seeds (cl module)",
+    )
     scan_check: bool = open_point(
-        True, group="cl", section="4", point="CL scans only within R",
-        wording="a CL robot in C {}", values=(True, False),
+        True,
+        group="cl",
+        section="4",
+        point="CL scans only within R",
+        wording="a CL robot in C {}",
+        values=(True, False),
         labels={True: "observes its partner only within R", False: "observes it anywhere in C"},
-        evidence="[paper] R is the scanning distance")
+        evidence="[paper] R is the scanning distance",
+    )
     seen_outside: str = open_point(
-        "independent", group="cl", section="4", point="CL robot that sees its partner outside C",
-        wording="a CL robot that sees its partner outside C acts {}", values=SEEN_OUTSIDE,
+        "independent",
+        group="cl",
+        section="4",
+        point="CL robot that sees its partner outside C",
+        wording="a CL robot that sees its partner outside C acts {}",
+        values=SEEN_OUTSIDE,
         labels={"independent": "on Q_i", "optimistic": "on the optimistic estimate"},
-        evidence="[paper] the estimate is 'of the unobserved agents'")
+        evidence="[paper] the estimate is 'of the unobserved agents'",
+    )
     optimistic_bootstrap: bool = open_point(
-        False, group="cl", section="4", point="CL bootstraps from the optimistic estimate",
+        False,
+        group="cl",
+        section="4",
+        point="CL bootstraps from the optimistic estimate",
         wording="CL's independent updates bootstrap from the optimistic estimate: {}",
-        values=(False, True), evidence="[choice] off")
+        values=(False, True),
+        evidence="[choice] off",
+    )
     joint_exploration: str = open_point(
-        "per_robot", group="cl", section="4", point="CL's joint exploration",
-        wording="CL explores {} in coordinated states", values=JOINT_EXPLORATIONS,
+        "per_robot",
+        group="cl",
+        section="4",
+        point="CL's joint exploration",
+        wording="CL explores {} in coordinated states",
+        values=JOINT_EXPLORATIONS,
         labels={"per_robot": "per robot", "joint": "on the joint action"},
-        evidence="[choice] as JSAL's per-robot exploration")
+        evidence="[choice] as JSAL's per-robot exploration",
+    )
 
     def __post_init__(self) -> None:
-        check_choices(self, {"centre_rule": CENTRE_RULES, "seen_outside": SEEN_OUTSIDE,
-                             "joint_exploration": JOINT_EXPLORATIONS})
+        check_choices(
+            self,
+            {
+                "centre_rule": CENTRE_RULES,
+                "seen_outside": SEEN_OUTSIDE,
+                "joint_exploration": JOINT_EXPLORATIONS,
+            },
+        )
 
-    def replace(self, **changes: object) -> "CLOptions":
+    def replace(self, **changes: Any) -> CLOptions:
         return replace(self, **changes)
 
 
@@ -222,9 +267,10 @@ class CLScratch(NamedTuple):
     members: np.ndarray  # (N,) the cells of C, first n_members of them
 
     @classmethod
-    def allocate(cls, n_cells: int) -> "CLScratch":
-        return cls(StepArrays.allocate(), np.zeros(2, np.int64), np.zeros(4),
-                   np.zeros(n_cells, np.int64))
+    def allocate(cls, n_cells: int) -> CLScratch:
+        return cls(
+            StepArrays.allocate(), np.zeros(2, np.int64), np.zeros(4), np.zeros(n_cells, np.int64)
+        )
 
 
 # --------------------------------------------------------------------------- compiled core
@@ -396,9 +442,19 @@ def independent_value(i, b, b_other, tables, setup, members, n_members, est):
     (``optimistic_bootstrap``) half the optimistic estimate when robot i would act on it there
     (``b_other`` is the partner's next cell, negative when it is gone)."""
     q, joint, created, region = tables.q, tables.joint, tables.created, tables.region
-    if (setup.optimistic_bootstrap and b_other >= 0
-            and uses_estimate(b, b_other, region, setup.dist, setup.radius, setup.scan_check,
-                              setup.seen_outside_optimistic)):
+    if (
+        setup.optimistic_bootstrap
+        and b_other >= 0
+        and uses_estimate(
+            b,
+            b_other,
+            region,
+            setup.dist,
+            setup.radius,
+            setup.scan_check,
+            setup.seen_outside_optimistic,
+        )
+    ):
         if optimistic_row(i, b, members, n_members, joint, created, est):
             return 0.5 * row_max(est)
     return row_max(q[i, b])
@@ -415,8 +471,17 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
     """
     moves, starts, goals = world
     q, joint, created, counts, centres, region = tables
-    dist, n_off, delta, radius, rule, scan_check, seen_outside_optimistic, \
-        optimistic_bootstrap, joint_explore = setup
+    (
+        dist,
+        n_off,
+        delta,
+        radius,
+        rule,
+        scan_check,
+        seen_outside_optimistic,
+        optimistic_bootstrap,
+        joint_explore,
+    ) = setup
     s_arrays, bcell, est, members = scratch
     pos, active, act, nxt, rew, reached = s_arrays
     n = moves.shape[0]
@@ -438,8 +503,11 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
         start_episode(log, ep, starts, s_arrays)
         t = 0
         while t < k.step_cap:
-            coord = (active[0] and active[1]
-                     and coordinated_pair(pos[0], pos[1], region, dist, radius, scan_check))
+            coord = (
+                active[0]
+                and active[1]
+                and coordinated_pair(pos[0], pos[1], region, dist, radius, scan_check)
+            )
             ja = 0
             if coord:
                 ensure_joint(pos[0], pos[1], q, joint, created)
@@ -459,11 +527,19 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
             else:
                 for i in range(2):
                     if active[i]:
-                        if (active[1 - i]
-                                and uses_estimate(pos[i], pos[1 - i], region, dist, radius,
-                                                  scan_check, seen_outside_optimistic)
-                                and optimistic_row(i, pos[i], members, n_members, joint,
-                                                   created, est)):
+                        if (
+                            active[1 - i]
+                            and uses_estimate(
+                                pos[i],
+                                pos[1 - i],
+                                region,
+                                dist,
+                                radius,
+                                scan_check,
+                                seen_outside_optimistic,
+                            )
+                            and optimistic_row(i, pos[i], members, n_members, joint, created, est)
+                        ):
                             act[i] = epsilon_greedy(est, k.epsilon, k.tie_random, stream)
                         else:
                             act[i] = epsilon_greedy(q[i, pos[i]], k.epsilon, k.tie_random, stream)
@@ -476,11 +552,14 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
                     counts[nxt[1]] += 0.5
             # the state each robot's update bootstraps from, and whether it is coordinated
             for i in range(2):
-                bcell[i] = bootstrap_cell(i, collided, s_arrays, starts, k) if active[i] \
-                    else NO_UPDATE
-            next_coord = (bcell[0] >= 0 and bcell[1] >= 0
-                          and coordinated_pair(bcell[0], bcell[1], region, dist, radius,
-                                               scan_check))
+                bcell[i] = (
+                    bootstrap_cell(i, collided, s_arrays, starts, k) if active[i] else NO_UPDATE
+                )
+            next_coord = (
+                bcell[0] >= 0
+                and bcell[1] >= 0
+                and coordinated_pair(bcell[0], bcell[1], region, dist, radius, scan_check)
+            )
             if coord:
                 b = joint_bootstrap(collided, s_arrays, starts, n, k)
                 if b != NO_UPDATE:
@@ -494,8 +573,16 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
                         for i in range(2):
                             nmax = 0.0
                             if bcell[i] >= 0:
-                                nmax = independent_value(i, bcell[i], bcell[1 - i], tables,
-                                                         setup, members, n_members, est)
+                                nmax = independent_value(
+                                    i,
+                                    bcell[i],
+                                    bcell[1 - i],
+                                    tables,
+                                    setup,
+                                    members,
+                                    n_members,
+                                    est,
+                                )
                             target += td_target(rew[i], bcell[i], nmax, k)
                     joint[pos[0], pos[1], ja] += k.alpha * (target - joint[pos[0], pos[1], ja])
             else:
@@ -507,8 +594,9 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
                         ensure_joint(bcell[0], bcell[1], q, joint, created)
                         nmax = 0.5 * row_max(joint[bcell[0], bcell[1]])
                     elif bcell[i] >= 0:  # independent -> independent
-                        nmax = independent_value(i, bcell[i], bcell[1 - i], tables, setup,
-                                                 members, n_members, est)
+                        nmax = independent_value(
+                            i, bcell[i], bcell[1 - i], tables, setup, members, n_members, est
+                        )
                     target = td_target(rew[i], bcell[i], nmax, k)
                     q[i, pos[i], act[i]] += k.alpha * (target - q[i, pos[i], act[i]])
             record_step(log, ep, t, s_arrays)
@@ -524,8 +612,9 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
 # --------------------------------------------------------------------------- interface
 
 
-def cl_counts(n_cells: int, coordinated_cells: int,
-              joint_entries: int) -> tuple[float, float, float]:
+def cl_counts(
+    n_cells: int, coordinated_cells: int, joint_entries: int
+) -> tuple[float, float, float]:
     """(States, Actions, Q values) as Tables II/III count them for CL."""
     c = coordinated_cells
     states = n_cells - c + c * c / 2.0
@@ -552,8 +641,9 @@ class CL(Approach):
         return f"CL{self.variant}"
 
     def scanning_distance(self, params) -> int:
-        return int(params.scanning_distance_cl1 if self.variant == 1
-                   else params.scanning_distance_cl2)
+        return int(
+            params.scanning_distance_cl1 if self.variant == 1 else params.scanning_distance_cl2
+        )
 
     def _run(self, ctx: Context) -> RunResult:
         n = ctx.domain.n_cells
@@ -561,28 +651,62 @@ class CL(Approach):
         q = np.full((2, n, 4), ctx.kernel.initial_q)
         joint = np.zeros((n, n, 16))
         created = np.zeros((n, n, 16), dtype=np.bool_)
-        tables = CLTables(q, joint, created, np.zeros(n), np.zeros(n, dtype=np.bool_),
-                          np.zeros(n, dtype=np.bool_))
-        setup = CLSetup(np.ascontiguousarray(ctx.domain.distances, dtype=np.int64),
-                        int(ctx.params.offline_episodes), float(ctx.params.delta),
-                        self.scanning_distance(ctx.params), CENTRE_RULES.index(opts.centre_rule),
-                        bool(opts.scan_check), opts.seen_outside == "optimistic",
-                        bool(opts.optimistic_bootstrap), opts.joint_exploration == "joint")
+        tables = CLTables(
+            q, joint, created, np.zeros(n), np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+        )
+        setup = CLSetup(
+            np.ascontiguousarray(ctx.domain.distances, dtype=np.int64),
+            int(ctx.params.offline_episodes),
+            float(ctx.params.delta),
+            self.scanning_distance(ctx.params),
+            CENTRE_RULES.index(opts.centre_rule),
+            bool(opts.scan_check),
+            opts.seen_outside == "optimistic",
+            bool(opts.optimistic_bootstrap),
+            opts.joint_exploration == "joint",
+        )
         log = ctx.log
-        n_centres = cl_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays,
-                            tables, setup, CLScratch.allocate(n))
+        n_centres = cl_loop(
+            ctx.world,
+            ctx.kernel,
+            ctx.stream,
+            ctx.params.episodes,
+            log.arrays,
+            tables,
+            setup,
+            CLScratch.allocate(n),
+        )
         c = tables.coordinated_cells
         states, actions, q_values = cl_counts(n, c, tables.joint_entries)
         degree = np.tile(np.where(tables.region, 0.0, 1.0), (2, 1))
-        return RunResult(log, states=states, actions=actions, q_values=q_values,
-                         independent_degree=degree,
-                         extras={"coordinated_cells": float(c), "centres": float(n_centres),
-                                 "joint_entries": float(tables.joint_entries)},
-                         tables=tables)
+        return RunResult(
+            log,
+            states=states,
+            actions=actions,
+            q_values=q_values,
+            independent_degree=degree,
+            extras={
+                "coordinated_cells": float(c),
+                "centres": float(n_centres),
+                "joint_entries": float(tables.joint_entries),
+            },
+            tables=tables,
+        )
+
+
+def _cl_factory(variant: int) -> Callable[[CLOptions], CL]:
+    return lambda options: CL(variant, options)
 
 
 for _variant, _color in ((1, "#ff7f0e"), (2, "#bcbd22")):
-    register(f"CL{_variant}", lambda options, v=_variant: CL(v, options), options="cl",
-             default_options=CLOptions(), order=20 + _variant, color=_color, in_paper=True,
-             description=f"coordinated learning, scanning distance R_{_variant} "
-                         "(a reconstruction, Section V-A-1c)")
+    register(
+        f"CL{_variant}",
+        _cl_factory(_variant),
+        options="cl",
+        default_options=CLOptions(),
+        order=20 + _variant,
+        color=_color,
+        in_paper=True,
+        description=f"coordinated learning, scanning distance R_{_variant} "
+        "(a reconstruction, Section V-A-1c)",
+    )

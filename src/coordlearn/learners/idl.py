@@ -8,25 +8,36 @@ on Q_i.  Every robot-robot collision diffuses a "necessity of coordination" psi 
 through eligibility traces of the episode's trajectory and a Gaussian of the Euclidean cell
 distance (Algorithm 3, equations (11)-(14)); xi = 1 - psi / max psi.
 
-The open points (``reproduction-notes.md``, section 2) are the fields of :class:`IDLOptions`.
+The open points (the reproduction notes, ``book/notes.md``, section 2) are the fields of
+:class:`IDLOptions`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+
 from coordlearn.compiled import helper, loop
-from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import (NO_UPDATE, StepArrays, advance, bootstrap_cell, env_step,
-                                     epsilon_greedy, record_step, row_max, start_episode,
-                                     td_target)
 from coordlearn.env import rng
-from coordlearn.open_points import open_point
-from coordlearn.params import check_choices
+from coordlearn.env.domains import Domain
+from coordlearn.env.dynamics import (
+    NO_UPDATE,
+    StepArrays,
+    advance,
+    bootstrap_cell,
+    env_step,
+    epsilon_greedy,
+    record_step,
+    row_max,
+    start_episode,
+    td_target,
+)
 from coordlearn.learners.base import Approach, Context, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.open_points import open_point
+from coordlearn.params import check_choices
 
 DECAYS = ("gamma_pow_lambda", "gamma_times_lambda")
 NORMALISES = ("collision", "episode")
@@ -58,43 +69,79 @@ class IDLOptions:
     """
 
     decay: str = open_point(
-        "gamma_pow_lambda", group="idl", section="2", point="trace decay of eq. (12)",
-        wording="IDL's traces decay by {}", values=DECAYS,
+        "gamma_pow_lambda",
+        group="idl",
+        section="2",
+        point="trace decay of eq. (12)",
+        wording="IDL's traces decay by {}",
+        values=DECAYS,
         labels={"gamma_pow_lambda": "gamma ** lambda", "gamma_times_lambda": "gamma * lambda"},
-        evidence="[paper] printed gamma^lambda = 0.960; gamma lambda = 0.76 is the option")
+        evidence="[paper] printed gamma^lambda = 0.960; gamma lambda = 0.76 is the option",
+    )
     normalise: str = open_point(
-        "collision", group="idl", section="2", point="normalising psi",
-        wording="IDL normalises psi {}", values=NORMALISES,
+        "collision",
+        group="idl",
+        section="2",
+        point="normalising psi",
+        wording="IDL normalises psi {}",
+        values=NORMALISES,
         labels={"collision": "at every collision", "episode": "at the end of each episode"},
-        evidence="[paper] Algorithm 3 at every collision; the text says after each episode")
+        evidence="[paper] Algorithm 3 at every collision; the text says after each episode",
+    )
     vision_metric: str = open_point(
-        "euclidean", group="idl", section="2", point="'agent j is in vision' metric",
+        "euclidean",
+        group="idl",
+        section="2",
+        point="'agent j is in vision' metric",
         wording="IDL's robots see each other within R by the {} distance",
-        values=VISION_METRICS, evidence="[choice] the diffusion uses Euclidean distance")
+        values=VISION_METRICS,
+        evidence="[choice] the diffusion uses Euclidean distance",
+    )
     qc_init: str = open_point(
-        "initial", group="idl", section="2", point="a new Q_c row starts at",
-        wording="a new Q_c row starts {}", values=QC_INITS,
+        "initial",
+        group="idl",
+        section="2",
+        point="a new Q_c row starts at",
+        wording="a new Q_c row starts {}",
+        values=QC_INITS,
         labels={"initial": "at the initial Q value", "copy": "as a copy of Q_i(s_i)"},
-        evidence="[paper] added at the first perception (Alg. 2, line 8); its value is a "
-                 "choice")
+        evidence="[paper] added at the first perception (Alg. 2, line 8); its value is a choice",
+    )
     trajectory_reset: str = open_point(
-        "episode", group="idl", section="2", point="trajectory_list",
-        wording="IDL's trajectory_list is emptied {}", values=TRAJECTORY_RESETS,
+        "episode",
+        group="idl",
+        section="2",
+        point="trajectory_list",
+        wording="IDL's trajectory_list is emptied {}",
+        values=TRAJECTORY_RESETS,
         labels={"episode": "at every episode start", "never": "never (once, at the start)"},
-        evidence="[choice] 'the state trajectory that causes an event'")
+        evidence="[choice] 'the state trajectory that causes an event'",
+    )
     conflict_cell: str = open_point(
-        "current", group="idl", section="2", point="conflicting state of the diffusion",
-        wording="IDL's diffusion centres on {}", values=CONFLICT_CELLS,
+        "current",
+        group="idl",
+        section="2",
+        point="conflicting state of the diffusion",
+        wording="IDL's diffusion centres on {}",
+        values=CONFLICT_CELLS,
         labels={"current": "the cell acted from", "next": "the cell moved into"},
-        evidence="[choice] s_i(t), the cell acted from")
+        evidence="[choice] s_i(t), the cell acted from",
+    )
 
     def __post_init__(self) -> None:
-        check_choices(self, {"decay": DECAYS, "normalise": NORMALISES,
-                             "vision_metric": VISION_METRICS, "qc_init": QC_INITS,
-                             "trajectory_reset": TRAJECTORY_RESETS,
-                             "conflict_cell": CONFLICT_CELLS})
+        check_choices(
+            self,
+            {
+                "decay": DECAYS,
+                "normalise": NORMALISES,
+                "vision_metric": VISION_METRICS,
+                "qc_init": QC_INITS,
+                "trajectory_reset": TRAJECTORY_RESETS,
+                "conflict_cell": CONFLICT_CELLS,
+            },
+        )
 
-    def replace(self, **changes: object) -> "IDLOptions":
+    def replace(self, **changes: Any) -> IDLOptions:
         return replace(self, **changes)
 
 
@@ -141,9 +188,13 @@ class IDLScratch(NamedTuple):
     in_traj: np.ndarray  # (2, N) trajectory_list as membership flags
 
     @classmethod
-    def allocate(cls, n_cells: int) -> "IDLScratch":
-        return cls(StepArrays.allocate(), np.zeros(2, np.bool_), np.zeros(2, np.int64),
-                   np.zeros((2, n_cells), np.bool_))
+    def allocate(cls, n_cells: int) -> IDLScratch:
+        return cls(
+            StepArrays.allocate(),
+            np.zeros(2, np.bool_),
+            np.zeros(2, np.int64),
+            np.zeros((2, n_cells), np.bool_),
+        )
 
 
 def vision_distances(domain: Domain, metric: str) -> np.ndarray:
@@ -154,7 +205,7 @@ def vision_distances(domain: Domain, metric: str) -> np.ndarray:
         return d
     diff = np.abs(domain.coords[:, None, :] - domain.coords[None, :, :]).astype(np.float64)
     if metric == "euclidean":
-        return np.sqrt((diff ** 2).sum(axis=2))
+        return np.sqrt((diff**2).sum(axis=2))
     if metric == "manhattan":
         return diff.sum(axis=2)
     if metric == "chebyshev":
@@ -204,8 +255,16 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
     """
     moves, starts, goals = world
     q, qc, present, xi, trace, psi = tables
-    vision, radius, diffusion, decay, normalise_episode, qc_copy, reset_trajectory, \
-        conflict_next = setup
+    (
+        vision,
+        radius,
+        diffusion,
+        decay,
+        normalise_episode,
+        qc_copy,
+        reset_trajectory,
+        conflict_next,
+    ) = setup
     s_arrays, perceived, js, in_traj = scratch
     pos, active, act, nxt, rew, reached = s_arrays
     n = moves.shape[0]
@@ -235,7 +294,9 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
                                 qc[i, js[i], a] = q[i, s, a]
                         else:
                             qc[i, js[i]] = k.initial_q
-                    act[i] = epsilon_greedy(qc[i, js[i]], k.epsilon, k.tie_random, stream)  # line 10
+                    act[i] = epsilon_greedy(
+                        qc[i, js[i]], k.epsilon, k.tie_random, stream
+                    )  # line 10
                     counts[i, 1] += 1
                 else:
                     act[i] = epsilon_greedy(q[i, s], k.epsilon, k.tie_random, stream)  # lines 11-12
@@ -258,8 +319,16 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
             if collided:  # line 18: Algorithm 3 acts only on a robot-robot collision
                 for i in range(2):
                     conflict = nxt[i] if conflict_next else pos[i]
-                    adjust_degrees(conflict, in_traj[i], trace[i], psi[i], xi[i], diffusion,
-                                   decay, not normalise_episode)
+                    adjust_degrees(
+                        conflict,
+                        in_traj[i],
+                        trace[i],
+                        psi[i],
+                        xi[i],
+                        diffusion,
+                        decay,
+                        not normalise_episode,
+                    )
             record_step(log, ep, t, s_arrays)
             if collided:
                 log.collided[ep] = True
@@ -288,27 +357,59 @@ class IDL(Approach):
         n = ctx.domain.n_cells
         lam = ctx.params.trace_decay
         gamma = ctx.params.gamma
-        decay = gamma ** lam if o.decay == "gamma_pow_lambda" else gamma * lam
-        tables = IDLTables(q=np.full((2, n, 4), ctx.kernel.initial_q),
-                           qc=np.full((2, n * n, 4), ctx.kernel.initial_q),
-                           present=np.zeros((2, n * n), dtype=np.bool_),
-                           xi=np.ones((2, n)), trace=np.zeros((2, n)), psi=np.zeros((2, n)))
+        decay = gamma**lam if o.decay == "gamma_pow_lambda" else gamma * lam
+        tables = IDLTables(
+            q=np.full((2, n, 4), ctx.kernel.initial_q),
+            qc=np.full((2, n * n, 4), ctx.kernel.initial_q),
+            present=np.zeros((2, n * n), dtype=np.bool_),
+            xi=np.ones((2, n)),
+            trace=np.zeros((2, n)),
+            psi=np.zeros((2, n)),
+        )
         counts = np.zeros((2, 2), dtype=np.int64)
         log = ctx.log
-        setup = IDLSetup(vision_distances(ctx.domain, o.vision_metric),
-                         float(ctx.params.perception_distance), diffusion_matrix(ctx.domain),
-                         float(decay), o.normalise == "episode", o.qc_init == "copy",
-                         o.trajectory_reset == "episode", o.conflict_cell == "next")
-        idl_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, tables,
-                 setup, counts, IDLScratch.allocate(n))
+        setup = IDLSetup(
+            vision_distances(ctx.domain, o.vision_metric),
+            float(ctx.params.perception_distance),
+            diffusion_matrix(ctx.domain),
+            float(decay),
+            o.normalise == "episode",
+            o.qc_init == "copy",
+            o.trajectory_reset == "episode",
+            o.conflict_cell == "next",
+        )
+        idl_loop(
+            ctx.world,
+            ctx.kernel,
+            ctx.stream,
+            ctx.params.episodes,
+            log.arrays,
+            tables,
+            setup,
+            counts,
+            IDLScratch.allocate(n),
+        )
         joint = float(tables.joint_states.mean())
         states = n + joint
         coordinated = float(counts[:, 1].sum() / max(int(counts[:, 0].sum()), 1))
-        return RunResult(log, states=states, actions=4, q_values=4 * states,
-                         independent_degree=tables.xi.copy(),
-                         extras={"joint_states": joint, "coordinated_fraction": coordinated},
-                         tables=tables)
+        return RunResult(
+            log,
+            states=states,
+            actions=4,
+            q_values=4 * states,
+            independent_degree=tables.xi.copy(),
+            extras={"joint_states": joint, "coordinated_fraction": coordinated},
+            tables=tables,
+        )
 
 
-register("IDL", IDL, options="idl", default_options=IDLOptions(), order=40, color="#2ca02c",
-         in_paper=True, description="independent-degree learning (Section IV, Algorithms 2, 3)")
+register(
+    "IDL",
+    IDL,
+    options="idl",
+    default_options=IDLOptions(),
+    order=40,
+    color="#2ca02c",
+    in_paper=True,
+    description="independent-degree learning (Section IV, Algorithms 2, 3)",
+)

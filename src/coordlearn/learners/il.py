@@ -7,9 +7,19 @@ own cell, ignoring the other robot entirely.
 from __future__ import annotations
 
 import numpy as np
+
 from coordlearn.compiled import loop
-from coordlearn.env.dynamics import (NO_UPDATE, World, advance_pair, bootstrap, epsilon_greedy,
-                                     record_pair, record_start, row_max, step_pair, td_target)
+from coordlearn.env.dynamics import (
+    NO_UPDATE,
+    advance_pair,
+    bootstrap,
+    epsilon_greedy,
+    record_pair,
+    record_start,
+    row_max,
+    step_pair,
+    td_target,
+)
 from coordlearn.learners import traces
 from coordlearn.learners.base import Approach, Context, QTables, RunResult
 from coordlearn.learners.registry import register
@@ -75,8 +85,9 @@ def il_loop(world, k, stream, episodes, log, q, tr):
             if collided:
                 log.collided[ep] = True
             t += 1
-            p0, p1, on0, on1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided,
-                                                  starts, k)
+            p0, p1, on0, on1, done = advance_pair(
+                p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k
+            )
             if done:
                 break
         log.steps[ep] = t
@@ -91,10 +102,23 @@ class IL(Approach):
         n = ctx.domain.n_cells
         q = np.full((2, n, 4), ctx.kernel.initial_q)
         log = ctx.log
-        il_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, q,
-                traces.allocate(2, q.size if ctx.kernel.use_trace else 1))
+        il_loop(
+            ctx.world,
+            ctx.kernel,
+            ctx.stream,
+            ctx.params.episodes,
+            log.arrays,
+            q,
+            traces.allocate(2, q.size if ctx.kernel.use_trace else 1),
+        )
         return RunResult(log, states=n, actions=4, q_values=4 * n, tables=QTables(q))
 
 
-register("IL", lambda _: IL(), order=10, color="#7f7f7f", in_paper=True,
-         description="independent Q-learners (Section V-A-1a)")
+register(
+    "IL",
+    lambda _: IL(),
+    order=10,
+    color="#7f7f7f",
+    in_paper=True,
+    description="independent Q-learners (Section V-A-1a)",
+)

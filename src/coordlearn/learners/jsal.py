@@ -7,10 +7,20 @@ from the sum of both robots' rewards; each robot executes its part of the joint 
 from __future__ import annotations
 
 import numpy as np
+
 from coordlearn.compiled import helper, loop
-from coordlearn.env.dynamics import (NO_UPDATE, advance_pair, greedy, joint_bootstrap_pair,
-                                     record_pair, record_start, row_max, step_pair, td_target)
 from coordlearn.env import rng
+from coordlearn.env.dynamics import (
+    NO_UPDATE,
+    advance_pair,
+    greedy,
+    joint_bootstrap_pair,
+    record_pair,
+    record_start,
+    row_max,
+    step_pair,
+    td_target,
+)
 from coordlearn.learners import traces
 from coordlearn.learners.base import Approach, Context, QTables, RunResult
 from coordlearn.learners.registry import register
@@ -103,8 +113,9 @@ def jsal_loop(world, k, stream, episodes, log, q, tr, vmax):
             if collided:
                 log.collided[ep] = True
             t += 1
-            p0, p1, on0, on1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided,
-                                                  starts, k)
+            p0, p1, on0, on1, done = advance_pair(
+                p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k
+            )
             if done:
                 break
         log.steps[ep] = t
@@ -119,12 +130,26 @@ class JSAL(Approach):
         n = ctx.domain.n_cells
         q = np.full((n * n, 16), ctx.kernel.initial_q)
         log = ctx.log
-        jsal_loop(ctx.world, ctx.kernel, ctx.stream, ctx.params.episodes, log.arrays, q,
-                  traces.allocate(1, q.size if ctx.kernel.use_trace else 1),
-                  np.full(n * n, ctx.kernel.initial_q))
+        jsal_loop(
+            ctx.world,
+            ctx.kernel,
+            ctx.stream,
+            ctx.params.episodes,
+            log.arrays,
+            q,
+            traces.allocate(1, q.size if ctx.kernel.use_trace else 1),
+            np.full(n * n, ctx.kernel.initial_q),
+        )
         return RunResult(log, states=n * n, actions=16, q_values=16 * n * n, tables=QTables(q))
 
 
 # The joint table has N^2 rows: on the large maps JSAL's runs are the longest.
-register("JSAL", lambda _: JSAL(), order=50, color="#9467bd", in_paper=True,
-         cost=lambda n: float(n * n), description="joint-state-action learning (Section V-A-1b)")
+register(
+    "JSAL",
+    lambda _: JSAL(),
+    order=50,
+    color="#9467bd",
+    in_paper=True,
+    cost=lambda n: float(n * n),
+    description="joint-state-action learning (Section V-A-1b)",
+)

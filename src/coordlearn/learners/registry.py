@@ -94,8 +94,9 @@ def get_spec(name: str) -> ApproachSpec:
     try:
         return _REGISTRY[name.strip().upper()]
     except KeyError:
-        raise KeyError(f"unknown approach {name!r}; choose from "
-                       f"{', '.join(approach_names())}") from None
+        raise KeyError(
+            f"unknown approach {name!r}; choose from {', '.join(approach_names())}"
+        ) from None
 
 
 def get_approach(name: str, options: Any = None) -> Approach:

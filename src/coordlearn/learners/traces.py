@@ -32,9 +32,11 @@ class Traces(NamedTuple):
 
 def allocate(n_lists: int, table_size: int) -> Traces:
     """Empty traces (allocated outside the compiled loop, which cannot allocate)."""
-    return Traces(np.zeros((n_lists, table_size)),
-                  np.zeros((n_lists, TRACE_LENGTH), dtype=np.int64),
-                  np.zeros(n_lists, dtype=np.int64))
+    return Traces(
+        np.zeros((n_lists, table_size)),
+        np.zeros((n_lists, TRACE_LENGTH), dtype=np.int64),
+        np.zeros(n_lists, dtype=np.int64),
+    )
 
 
 @helper

@@ -11,9 +11,9 @@ readings.  The identification study's tables are read by :mod:`coordlearn.experi
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -44,15 +44,19 @@ def _pm(value: float, half: float, digits: int = 2) -> str:
     return f"{value:.{digits}f} ± {half:.{digits}f}"
 
 
-def side_by_side(summaries: dict[str, pd.DataFrame], domains: tuple[str, ...],
-                 measure: str) -> pd.DataFrame:
+def side_by_side(
+    summaries: dict[str, pd.DataFrame], domains: tuple[str, ...], measure: str
+) -> pd.DataFrame:
     """One row per (domain, approach): the paper's ``measure`` and ours under each reading.
 
     ``measure`` is ``reward``, ``collision_fraction``, ``steps`` or ``q_values`` (the counts
     have no interval).
     """
-    ci = {"reward": "reward_ci95", "collision_fraction": "collision_ci95",
-          "steps": "steps_ci95"}.get(measure)
+    ci = {
+        "reward": "reward_ci95",
+        "collision_fraction": "collision_ci95",
+        "steps": "steps_ci95",
+    }.get(measure)
     paper = paper_tables()
     paper = paper[paper["domain"].isin(domains)]
     rows = []
@@ -139,10 +143,13 @@ def _idl_beats_il(e: Evidence) -> tuple[bool, str]:
 
 def _idl_near_jsal(e: Evidence) -> tuple[bool, str]:
     t = e.table
-    gaps = {d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward")
-            for d in SMALL_DOMAINS}
-    return (all(abs(g) <= 1.0 for g in gaps.values()),
-            "; ".join(f"{d} gap {g:+.2f}" for d, g in gaps.items()))
+    gaps = {
+        d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward") for d in SMALL_DOMAINS
+    }
+    return (
+        all(abs(g) <= 1.0 for g in gaps.values()),
+        "; ".join(f"{d} gap {g:+.2f}" for d, g in gaps.items()),
+    )
 
 
 def _idl_beats_cl(e: Evidence) -> tuple[bool, str]:
@@ -182,14 +189,18 @@ def _jsal_size(e: Evidence) -> tuple[bool, str]:
 
 def _q_share(t: pd.DataFrame) -> dict[str, float]:
     """Per map: IDL's Q values as a share of JSAL's."""
-    return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values")
-            for d in SMALL_DOMAINS + LARGE_DOMAINS}
+    return {
+        d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values")
+        for d in SMALL_DOMAINS + LARGE_DOMAINS
+    }
 
 
 def _idl_q_share(e: Evidence) -> tuple[bool, str]:
     share = _q_share(e.table)
-    return (all(s < 0.05 for s in share.values()),
-            f"largest share {max(share.values()):.1%} ({max(share, key=share.get)})")
+    return (
+        all(s < 0.05 for s in share.values()),
+        f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})",
+    )
 
 
 def _idl_q_below_cl(e: Evidence) -> tuple[bool, str]:
@@ -286,8 +297,9 @@ def _why_idl_beats_il(e: Evidence) -> str:
     if not bad:
         gain = min(_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms)
         return f"IDL ahead on all {len(doms)} maps (smallest margin {gain:.2f})"
-    return (f"fails on {len(bad)} of {len(doms)} maps: "
-            + "; ".join(_cause(t, d, "IDL", "IL") for d in bad))
+    return f"fails on {len(bad)} of {len(doms)} maps: " + "; ".join(
+        _cause(t, d, "IDL", "IL") for d in bad
+    )
 
 
 def _why_idl_near_jsal(e: Evidence) -> str:
@@ -299,11 +311,14 @@ def _why_idl_near_jsal(e: Evidence) -> str:
         if abs(gap) <= 1.0:
             parts.append(f"{d}: within 1 ({gap:+.2f})")
         elif COLLISION_COST * dc >= 0.7 * gap:
-            parts.append(f"{d}: gap {gap:+.2f}, of which extra collisions "
-                         f"{COLLISION_COST * dc:+.2f}")
+            parts.append(
+                f"{d}: gap {gap:+.2f}, of which extra collisions {COLLISION_COST * dc:+.2f}"
+            )
         else:
-            parts.append(f"{d}: gap {gap:+.2f}, extra collisions only {COLLISION_COST * dc:+.2f}: "
-                         f"IDL's robots arrive less often")
+            parts.append(
+                f"{d}: gap {gap:+.2f}, extra collisions only {COLLISION_COST * dc:+.2f}: "
+                f"IDL's robots arrive less often"
+            )
     return "; ".join(parts)
 
 
@@ -324,7 +339,7 @@ def _why_idl_fewer_collisions(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "collision_fraction")
         others = {x: _value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")}
-        low = min(others, key=others.get)
+        low = min(others, key=lambda x: others[x])
         if a > others[low]:
             parts.append(f"{d}: {low} {others[low]:.3f} < IDL {a:.3f}")
     return _fmt_list(parts, "IDL collides least of IL, CL1, CL2 on HG, TTG and TR")
@@ -335,12 +350,16 @@ def _why_jsal_cmu(e: Evidence) -> str:
     q = _value(t, "CMU", "JSAL", "q_values")
     js, il = _value(t, "CMU", "JSAL", "reward"), _value(t, "CMU", "IL", "reward")
     if js < il - 5.0:
-        return (f"{q:,.0f} joint Q values are not learnt in 10,000 episodes: JSAL's Step "
-                f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
-                f"{_value(t, 'CMU', 'IL', 'steps'):.1f}")
+        return (
+            f"{q:,.0f} joint Q values are not learnt in 10,000 episodes: JSAL's Step "
+            f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
+            f"{_value(t, 'CMU', 'IL', 'steps'):.1f}"
+        )
     if il < 10.0:
-        return (f"JSAL learns CMU ({js:.2f}) and it is IL that fails ({il:.2f}: robots that "
-                f"seldom arrive)")
+        return (
+            f"JSAL learns CMU ({js:.2f}) and it is IL that fails ({il:.2f}: robots that "
+            f"seldom arrive)"
+        )
     return f"JSAL learns CMU within 10,000 episodes ({js:.2f})"
 
 
@@ -348,8 +367,10 @@ def _why_jsal_size(e: Evidence) -> str:
     t = e.table
 
     def rho(doms: list[str]) -> float:
-        return stats.spearmanr([_value(t, d, "JSAL", "q_values") for d in doms],
-                               [_value(t, d, "JSAL", "reward") for d in doms]).statistic
+        return stats.spearmanr(
+            [_value(t, d, "JSAL", "q_values") for d in doms],
+            [_value(t, d, "JSAL", "reward") for d in doms],
+        ).statistic
 
     without = rho([d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "CMU"])
     if abs(without) < 0.5 * abs(rho(list(SMALL_DOMAINS + LARGE_DOMAINS))):
@@ -370,9 +391,13 @@ def _why_idl_q_share(e: Evidence) -> str:
         return "IDL's share of JSAL's Q values stays below 5% on all nine maps"
     paper = paper_tables()
     added = [_value(paper, d, "IDL", "states") - _value(paper, d, "IL", "states") for d in doms]
-    return ("; ".join(f"{d}: {share[d]:.1%}, IDL holds {_idl_joint_states(t, d):.1f} joint "
-                      f"states per robot" for d in bad)
-            + f" (the paper: {min(added):.2f} to {max(added):.2f})")
+    return (
+        "; ".join(
+            f"{d}: {share[d]:.1%}, IDL holds {_idl_joint_states(t, d):.1f} joint states per robot"
+            for d in bad
+        )
+        + f" (the paper: {min(added):.2f} to {max(added):.2f})"
+    )
 
 
 def _why_idl_q_below_cl(e: Evidence) -> str:
@@ -398,16 +423,20 @@ def _why_step_order(e: Evidence) -> str:
             parts.append(f"{d}: IL's {il:.1f} > IDL's {idl:.1f}")
         if not idl < js:
             parts.append(f"{d}: JSAL's {js:.1f} < IDL's {idl:.1f}")
-    js_ratio = [_value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps")
-                for d in SMALL_DOMAINS]
+    js_ratio = [
+        _value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS
+    ]
     tail = f"our JSAL's Step is {min(js_ratio):.0%} to {max(js_ratio):.0%} of the paper's"
     return _fmt_list(parts, "the order holds on HG, TTG and TR") + "; " + tail
 
 
 def _why_jsal_unstable(e: Evidence) -> str:
     paper = paper_tables()
-    parts = [f"{d}: JSAL's Step interval {_value(e.table, d, 'JSAL', 'steps_ci95'):.2f} "
-             f"(paper {_value(paper, d, 'JSAL', 'steps_ci95'):.2f})" for d in SMALL_DOMAINS]
+    parts = [
+        f"{d}: JSAL's Step interval {_value(e.table, d, 'JSAL', 'steps_ci95'):.2f} "
+        f"(paper {_value(paper, d, 'JSAL', 'steps_ci95'):.2f})"
+        for d in SMALL_DOMAINS
+    ]
     return "our JSAL runs agree with one another: " + "; ".join(parts)
 
 
@@ -417,9 +446,12 @@ def _why_il_good_large(e: Evidence) -> str:
     bad = [d for d in doms if not _value(t, d, "IL", "reward") > 15]
     if not bad:
         return "IL above 15 on all four maps"
-    return "; ".join(f"{d}: IL reward {_value(t, d, 'IL', 'reward'):.2f} with collisions "
-                     f"{_value(t, d, 'IL', 'collision_fraction'):.3f}: not collisions but robots "
-                     f"that seldom reach their goals" for d in bad)
+    return "; ".join(
+        f"{d}: IL reward {_value(t, d, 'IL', 'reward'):.2f} with collisions "
+        f"{_value(t, d, 'IL', 'collision_fraction'):.3f}: not collisions but robots "
+        f"that seldom reach their goals"
+        for d in bad
+    )
 
 
 def _why_degrees(e: Evidence, conflict: bool) -> str:
@@ -432,8 +464,10 @@ def _why_degrees(e: Evidence, conflict: bool) -> str:
         dep = 1.0 - g.set_index("cell")["independent_degree"]
         if conflict:
             cells = conflict_cells(d, e.reading)
-            parts.append(f"{d}: {len(cells)} shared cells, peak {dep.max():.2f} "
-                         f"{'on' if dep.idxmax() in set(cells) else 'off'} them")
+            parts.append(
+                f"{d}: {len(cells)} shared cells, peak {dep.max():.2f} "
+                f"{'on' if dep.idxmax() in set(cells) else 'off'} them"
+            )
         else:
             parts.append(f"{d}: {(dep > 0.5).mean():.0%} of cells above 0.5")
     return "; ".join(parts)
@@ -450,38 +484,113 @@ def _why_dependence_lower_tr(e: Evidence) -> str:
 # ..................................................................... the claims
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("idl_beats_il", "IDL outperforms IL", "V-B, summary",
-          "IDL reward > IL reward on every map but SUNY", _idl_beats_il, _why_idl_beats_il),
-    Claim("idl_near_jsal", "IDL comes near JSAL in the small domains", "V-B, Table II",
-          "|JSAL - IDL| reward <= 1 on HG, TTG, TR", _idl_near_jsal, _why_idl_near_jsal),
-    Claim("idl_beats_cl", "IDL performs better than CL", "V-B, Table II",
-          "IDL reward > max(CL1, CL2) on HG, TTG, TR", _idl_beats_cl, _why_idl_beats_cl),
-    Claim("idl_fewer_collisions", "IDL collides less than CL and IL", "V-B, Table II",
-          "IDL collision <= min(IL, CL1, CL2) on HG, TTG, TR", _idl_fewer_collisions,
-          _why_idl_fewer_collisions),
-    Claim("jsal_degrades_cmu", "JSAL degrades in CMU", "V-B, Table III, Fig. 5(d)",
-          "CMU: JSAL reward < IL reward - 5", _jsal_cmu, _why_jsal_cmu),
-    Claim("jsal_worse_when_larger", "JSAL's performance decreases as the state-action space grows",
-          "V-B, Table III",
-          "Spearman correlation of JSAL's Q values and reward over the nine maps < 0",
-          _jsal_size, _why_jsal_size),
-    Claim("idl_q_share", "IDL needs far fewer Q values than JSAL", "V-B, Tables II and III",
-          "IDL Q values < 5% of JSAL's on every map", _idl_q_share, _why_idl_q_share),
-    Claim("idl_q_below_cl", "IDL needs fewer Q values than CL", "V-B, Table II",
-          "IDL Q values < min(CL1, CL2) on HG, TTG, TR", _idl_q_below_cl, _why_idl_q_below_cl),
-    Claim("step_order", "IL takes the shortest paths, JSAL the longest detours, IDL in between",
-          "V-B, Table II", "Step: IL < IDL < JSAL on HG, TTG, TR", _step_order, _why_step_order),
-    Claim("jsal_unstable", "JSAL is the most unstable approach", "V-B, Table II",
-          "JSAL has the widest Step interval on HG, TTG, TR", _jsal_unstable, _why_jsal_unstable),
-    Claim("il_good_large", "IL already does well in MIT, CIT, SUNY and CMU", "V-B, Table III",
-          "IL reward > 15 on those maps", _il_good_large, _why_il_good_large),
-    Claim("dependence_at_doorways", "Dependence (1 - xi) is highest near doorways", "V-B, Fig. 7",
-          "robot 1's mean 1 - xi on the cells both robots' shortest paths share > elsewhere, "
-          "HG, TTG, TR", _dependence_at_conflicts, _why_dependence_at_conflicts,
-          needs_degrees=True),
-    Claim("dependence_lower_tr", "Dependence is lower in TR than in HG and TTG", "V-B, Fig. 7",
-          "robot 1's mean 1 - xi over the map: TR < HG and TR < TTG", _dependence_lower_tr,
-          _why_dependence_lower_tr, needs_degrees=True),
+    Claim(
+        "idl_beats_il",
+        "IDL outperforms IL",
+        "V-B, summary",
+        "IDL reward > IL reward on every map but SUNY",
+        _idl_beats_il,
+        _why_idl_beats_il,
+    ),
+    Claim(
+        "idl_near_jsal",
+        "IDL comes near JSAL in the small domains",
+        "V-B, Table II",
+        "|JSAL - IDL| reward <= 1 on HG, TTG, TR",
+        _idl_near_jsal,
+        _why_idl_near_jsal,
+    ),
+    Claim(
+        "idl_beats_cl",
+        "IDL performs better than CL",
+        "V-B, Table II",
+        "IDL reward > max(CL1, CL2) on HG, TTG, TR",
+        _idl_beats_cl,
+        _why_idl_beats_cl,
+    ),
+    Claim(
+        "idl_fewer_collisions",
+        "IDL collides less than CL and IL",
+        "V-B, Table II",
+        "IDL collision <= min(IL, CL1, CL2) on HG, TTG, TR",
+        _idl_fewer_collisions,
+        _why_idl_fewer_collisions,
+    ),
+    Claim(
+        "jsal_degrades_cmu",
+        "JSAL degrades in CMU",
+        "V-B, Table III, Fig. 5(d)",
+        "CMU: JSAL reward < IL reward - 5",
+        _jsal_cmu,
+        _why_jsal_cmu,
+    ),
+    Claim(
+        "jsal_worse_when_larger",
+        "JSAL's performance decreases as the state-action space grows",
+        "V-B, Table III",
+        "Spearman correlation of JSAL's Q values and reward over the nine maps < 0",
+        _jsal_size,
+        _why_jsal_size,
+    ),
+    Claim(
+        "idl_q_share",
+        "IDL needs far fewer Q values than JSAL",
+        "V-B, Tables II and III",
+        "IDL Q values < 5% of JSAL's on every map",
+        _idl_q_share,
+        _why_idl_q_share,
+    ),
+    Claim(
+        "idl_q_below_cl",
+        "IDL needs fewer Q values than CL",
+        "V-B, Table II",
+        "IDL Q values < min(CL1, CL2) on HG, TTG, TR",
+        _idl_q_below_cl,
+        _why_idl_q_below_cl,
+    ),
+    Claim(
+        "step_order",
+        "IL takes the shortest paths, JSAL the longest detours, IDL in between",
+        "V-B, Table II",
+        "Step: IL < IDL < JSAL on HG, TTG, TR",
+        _step_order,
+        _why_step_order,
+    ),
+    Claim(
+        "jsal_unstable",
+        "JSAL is the most unstable approach",
+        "V-B, Table II",
+        "JSAL has the widest Step interval on HG, TTG, TR",
+        _jsal_unstable,
+        _why_jsal_unstable,
+    ),
+    Claim(
+        "il_good_large",
+        "IL already does well in MIT, CIT, SUNY and CMU",
+        "V-B, Table III",
+        "IL reward > 15 on those maps",
+        _il_good_large,
+        _why_il_good_large,
+    ),
+    Claim(
+        "dependence_at_doorways",
+        "Dependence (1 - xi) is highest near doorways",
+        "V-B, Fig. 7",
+        "robot 1's mean 1 - xi on the cells both robots' shortest paths share > elsewhere, "
+        "HG, TTG, TR",
+        _dependence_at_conflicts,
+        _why_dependence_at_conflicts,
+        needs_degrees=True,
+    ),
+    Claim(
+        "dependence_lower_tr",
+        "Dependence is lower in TR than in HG and TTG",
+        "V-B, Fig. 7",
+        "robot 1's mean 1 - xi over the map: TR < HG and TR < TTG",
+        _dependence_lower_tr,
+        _why_dependence_lower_tr,
+        needs_degrees=True,
+    ),
 )
 
 
@@ -493,13 +602,15 @@ def get_claim(key: str) -> Claim:
     raise KeyError(f"no claim {key!r}; the claims are {', '.join(c.key for c in CLAIMS)}")
 
 
-def _evidence(summaries: dict[str, pd.DataFrame], degrees: dict[str, pd.DataFrame],
-              name: str) -> Evidence:
+def _evidence(
+    summaries: dict[str, pd.DataFrame], degrees: dict[str, pd.DataFrame], name: str
+) -> Evidence:
     return Evidence(summaries[name], degrees.get(name, pd.DataFrame()), name)
 
 
-def evaluate_claims(summaries: dict[str, pd.DataFrame],
-                    degrees: dict[str, pd.DataFrame]) -> pd.DataFrame:
+def evaluate_claims(
+    summaries: dict[str, pd.DataFrame], degrees: dict[str, pd.DataFrame]
+) -> pd.DataFrame:
     """One row per claim: the criterion, its verdict on the paper's table (where the paper's
     evidence is a table) and on each of our readings, with the numbers behind each verdict.
 
@@ -525,8 +636,9 @@ def evaluate_claims(summaries: dict[str, pd.DataFrame],
     return pd.DataFrame(rows)
 
 
-def claims_report(summaries: dict[str, pd.DataFrame],
-                  degrees: dict[str, pd.DataFrame]) -> pd.DataFrame:
+def claims_report(
+    summaries: dict[str, pd.DataFrame], degrees: dict[str, pd.DataFrame]
+) -> pd.DataFrame:
     """:func:`evaluate_claims` with a column ``<reading>_why`` per reading: a short
     explanation, computed from the same numbers, of why the claim holds or fails there."""
     table = evaluate_claims(summaries, degrees)
@@ -541,8 +653,9 @@ def claim_counts(table: pd.DataFrame, names: tuple[str, ...]) -> dict[str, int]:
     return {n: int((table[n] == "holds").sum()) for n in names}
 
 
-def headline(summaries: dict[str, pd.DataFrame],
-             approaches: tuple[str, ...] = ("IL", "IDL", "JSAL")) -> pd.DataFrame:
+def headline(
+    summaries: dict[str, pd.DataFrame], approaches: tuple[str, ...] = ("IL", "IDL", "JSAL")
+) -> pd.DataFrame:
     """Per domain, the reward of each approach: the paper's and ours under each reading."""
     paper = paper_tables()
     rows = []

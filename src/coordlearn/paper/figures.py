@@ -14,19 +14,19 @@ of the numbers the figure shows.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 
+from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.experiment.readings import get_reading
 from coordlearn.learners import approach_names, get_spec
 from coordlearn.paper import plotting
 from coordlearn.paper.compare import READING_NAMES, load_degrees, results_dir
-from coordlearn.env.domains import SMALL_DOMAINS
-from coordlearn.experiment.readings import get_reading
 
 #: The paper's five approaches, in the order of Tables II and III (from the registry).
 APPROACHES = approach_names(paper_only=True)
@@ -59,18 +59,24 @@ def load_curves(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     return pd.read_csv(Path(folder or results_dir(reading)) / "curves.csv")
 
 
-def fig5(domains: Sequence[str] = SMALL_DOMAINS, readings: Sequence[str] = READING_NAMES,
-         approaches: Sequence[str] = APPROACHES, checkpoints: Sequence[int] = CHECKPOINTS,
-         folders: dict[str, str | Path] | None = None, width: float = 7.5,
-         panel_height: float = 2.4) -> tuple[Figure, pd.DataFrame]:
+def fig5(
+    domains: Sequence[str] = SMALL_DOMAINS,
+    readings: Sequence[str] = READING_NAMES,
+    approaches: Sequence[str] = APPROACHES,
+    checkpoints: Sequence[int] = CHECKPOINTS,
+    folders: dict[str, str | Path] | None = None,
+    width: float = 7.5,
+    panel_height: float = 2.4,
+) -> tuple[Figure, pd.DataFrame]:
     """Learning curves: one row of panels per reading, one panel per domain.
 
     Returns the figure and a table with one row per (reading, domain, approach) and one
     column per checkpoint episode (the mean reward of the bin of episodes ending there), plus
     ``last 2000``, the mean of the bins over the last 2,000 episodes.
     """
-    fig, axes = plotting.new_figure(width, panel_height * len(readings), len(readings),
-                                    len(domains))
+    fig, axes = plotting.new_figure(
+        width, panel_height * len(readings), len(readings), len(domains)
+    )
     letters = "abcdefghij"
     rows = []
     for i, reading in enumerate(readings):
@@ -79,12 +85,13 @@ def fig5(domains: Sequence[str] = SMALL_DOMAINS, readings: Sequence[str] = READI
         for j, dom in enumerate(domains):
             ax = axes[i, j]
             for a in approaches:
-                c = curves[(curves["domain"] == dom) & (curves["approach"] == a)].sort_values("episode")
+                c = curves[(curves["domain"] == dom) & (curves["approach"] == a)].sort_values(
+                    "episode"
+                )
                 if c.empty:
                     continue
-                ax.plot(c["episode"], c["reward"], color=approach_color(a), lw=1.0,
-                        label=a)
-                row = {"reading": reading, "domain": dom, "approach": a}
+                ax.plot(c["episode"], c["reward"], color=approach_color(a), lw=1.0, label=a)
+                row: dict[str, object] = {"reading": reading, "domain": dom, "approach": a}
                 for e in checkpoints:
                     hit = c[c["episode"] == e]
                     row[str(e)] = float(hit["reward"].iloc[0]) if len(hit) else float("nan")
@@ -123,9 +130,15 @@ def transition_counts(moves: pd.DataFrame, area: np.ndarray) -> pd.DataFrame:
     return moves.loc[keep, ["robot", "from_cell", "to_cell", "count"]].reset_index(drop=True)
 
 
-def fig6(reading: str = "identified", approaches: Sequence[str] = ("IL", "CL1", "IDL", "JSAL"),
-         radius: int = 2, top: int = 5, top_collisions: int = 3, folder: str | Path | None = None,
-         width: float = 6.5) -> tuple[Figure, pd.DataFrame]:
+def fig6(
+    reading: str = "identified",
+    approaches: Sequence[str] = ("IL", "CL1", "IDL", "JSAL"),
+    radius: int = 2,
+    top: int = 5,
+    top_collisions: int = 3,
+    folder: str | Path | None = None,
+    width: float = 6.5,
+) -> tuple[Figure, pd.DataFrame]:
     """HG: each robot's ``top`` most frequent one-step transitions among the cells within
     ``radius`` grid steps of the doorway, over the sampled episodes (50 per run of the last
     2,000), one panel per approach; circles mark the ``top_collisions`` cells where most
@@ -154,8 +167,9 @@ def fig6(reading: str = "identified", approaches: Sequence[str] = ("IL", "CL1", 
         shade[area] = 0.0
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PendingDeprecationWarning)
-            plotting.draw_domain(ax, dom, heat=plotting.Heat(shade, "Greys", 0.0, 4.0),
-                                 title=f"({letters[k]}) {a}")
+            plotting.draw_domain(
+                ax, dom, heat=plotting.Heat(shade, "Greys", 0.0, 4.0), title=f"({letters[k]}) {a}"
+            )
         for robot in (1, 2):
             c = counts[counts["robot"] == robot].nlargest(top, "count")
             biggest = float(c["count"].max()) if len(c) else 1.0
@@ -175,34 +189,79 @@ def fig6(reading: str = "identified", approaches: Sequence[str] = ("IL", "CL1", 
                 p = (c0 + 0.5 + px, r0 + 0.5 + py)
                 q = (c1 + 0.5 + px, r1 + 0.5 + py)
                 color = plotting.ROBOT_COLORS[robot - 1]
-                ax.add_patch(FancyArrowPatch(p, q, arrowstyle="-|>", mutation_scale=14,
-                                             color=color, lw=1.0 + 3.0 * n / biggest,
-                                             zorder=6, shrinkA=3, shrinkB=3))
-                ax.text(p[0] + 0.3 * (q[0] - p[0]) + px * 0.5, p[1] + 0.3 * (q[1] - p[1]) + py * 0.5, str(n),
-                        color=color, fontsize=8, ha="center", va="center", zorder=8,
-                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
-                rows.append({"approach": a, "robot": f"R{robot}",
-                             "from": _cell_name(dom, s), "to": _cell_name(dom, u),
-                             "count": n, "per 100 episodes": 100.0 * n / n_ep,
-                             "episodes": n_ep})
+                ax.add_patch(
+                    FancyArrowPatch(
+                        p,
+                        q,
+                        arrowstyle="-|>",
+                        mutation_scale=14,
+                        color=color,
+                        lw=1.0 + 3.0 * n / biggest,
+                        zorder=6,
+                        shrinkA=3,
+                        shrinkB=3,
+                    )
+                )
+                ax.text(
+                    p[0] + 0.3 * (q[0] - p[0]) + px * 0.5,
+                    p[1] + 0.3 * (q[1] - p[1]) + py * 0.5,
+                    str(n),
+                    color=color,
+                    fontsize=8,
+                    ha="center",
+                    va="center",
+                    zorder=8,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8),
+                )
+                rows.append(
+                    {
+                        "approach": a,
+                        "robot": f"R{robot}",
+                        "from": _cell_name(dom, s),
+                        "to": _cell_name(dom, u),
+                        "count": n,
+                        "per 100 episodes": 100.0 * n / n_ep,
+                        "episodes": n_ep,
+                    }
+                )
         coll = counts[counts["robot"] == 0].nlargest(top_collisions, "count")
         for _, row in coll.iterrows():
             s, n = int(row["from_cell"]), int(row["count"])
             r0, c0 = dom.coords[s]
-            ax.scatter([c0 + 0.5], [r0 + 0.5], s=60 + 1500 * n / n_ep, facecolors="none",
-                       edgecolors="black", linewidths=1.2, zorder=9)
-            rows.append({"approach": a, "robot": "both", "from": _cell_name(dom, s),
-                         "to": "collision", "count": n, "per 100 episodes": 100.0 * n / n_ep,
-                         "episodes": n_ep})
+            ax.scatter(
+                [c0 + 0.5],
+                [r0 + 0.5],
+                s=60 + 1500 * n / n_ep,
+                facecolors="none",
+                edgecolors="black",
+                linewidths=1.2,
+                zorder=9,
+            )
+            rows.append(
+                {
+                    "approach": a,
+                    "robot": "both",
+                    "from": _cell_name(dom, s),
+                    "to": "collision",
+                    "count": n,
+                    "per 100 episodes": 100.0 * n / n_ep,
+                    "episodes": n_ep,
+                }
+            )
     return fig, pd.DataFrame(rows)
 
 
 # --------------------------------------------------------------------------- Fig. 7
 
 
-def fig7(readings: Sequence[str] = READING_NAMES, domains: Sequence[str] = SMALL_DOMAINS,
-         approach: str = "IDL", robot: int = 1, folders: dict[str, str | Path] | None = None,
-         width: float = 7.5) -> tuple[Figure, pd.DataFrame]:
+def fig7(
+    readings: Sequence[str] = READING_NAMES,
+    domains: Sequence[str] = SMALL_DOMAINS,
+    approach: str = "IDL",
+    robot: int = 1,
+    folders: dict[str, str | Path] | None = None,
+    width: float = 7.5,
+) -> tuple[Figure, pd.DataFrame]:
     """Robot ``robot``'s dependence ``1 - xi`` (final xi, mean over runs) as a heat map on
     each map: one row of panels per reading, one panel per domain, one colour scale.
 
@@ -222,8 +281,9 @@ def fig7(readings: Sequence[str] = READING_NAMES, domains: Sequence[str] = SMALL
     unit = (width - 0.9) / (sum(ratios) + 0.6 * len(domains))
     height = len(readings) * (max(doms[d].height for d in domains) * unit + 0.45)
     fig = Figure(figsize=(width, height), layout="constrained")
-    axes = fig.subplots(len(readings), len(domains), squeeze=False,
-                        gridspec_kw={"width_ratios": ratios})
+    axes = fig.subplots(
+        len(readings), len(domains), squeeze=False, gridspec_kw={"width_ratios": ratios}
+    )
     letters = "abcdefghij"
     mappable = None
     for i, reading in enumerate(readings):
@@ -235,8 +295,13 @@ def fig7(readings: Sequence[str] = READING_NAMES, domains: Sequence[str] = SMALL
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PendingDeprecationWarning)
                 heat = plotting.Heat(vals, "viridis", 0.0, vmax, annotate=True, fmt="{:.2f}")
-                m = plotting.draw_domain(axes[i, j], dom, heat=heat, show_robots=False,
-                                         title=f"({letters[j]}) {d}, {reading}")
+                m = plotting.draw_domain(
+                    axes[i, j],
+                    dom,
+                    heat=heat,
+                    show_robots=False,
+                    title=f"({letters[j]}) {d}, {reading}",
+                )
             mappable = m if m is not None else mappable
     if mappable is not None:
         fig.colorbar(mappable, ax=axes, shrink=0.7, label=f"1 - ξ of robot {robot} ({approach})")
@@ -249,13 +314,29 @@ def top_cells(table: pd.DataFrame, k: int = 3) -> pd.DataFrame:
     rows = []
     for (reading, dom), g in table.groupby(["reading", "domain"], sort=False):
         best = g.nlargest(k, "dependence")
-        rows.append({"reading": reading, "domain": dom,
-                     "mean 1 - ξ": float(g["dependence"].mean()),
-                     "highest cells (row, col): 1 - ξ": "; ".join(
-                         f"({int(r.row)}, {int(r.col)}): {r.dependence:.2f}"
-                         for r in best.itertuples())})
+        rows.append(
+            {
+                "reading": reading,
+                "domain": dom,
+                "mean 1 - ξ": float(g["dependence"].mean()),
+                "highest cells (row, col): 1 - ξ": "; ".join(
+                    f"({int(r.row)}, {int(r.col)}): {r.dependence:.2f}" for r in best.itertuples()
+                ),
+            }
+        )
     return pd.DataFrame(rows)
 
 
-__all__ = ["APPROACHES", "approach_color", "CHECKPOINTS", "HG_DOORWAY", "fig5", "fig6",
-           "fig7", "load_curves", "load_transitions", "top_cells", "transition_counts"]
+__all__ = [
+    "APPROACHES",
+    "approach_color",
+    "CHECKPOINTS",
+    "HG_DOORWAY",
+    "fig5",
+    "fig6",
+    "fig7",
+    "load_curves",
+    "load_transitions",
+    "top_cells",
+    "transition_counts",
+]

@@ -57,7 +57,8 @@ class Instance:
         return self.nu * self.A + self.mu * self.B + (1 - self.nu) * self.C + (1 - self.mu) * self.D
 
     def decomposed(self, xi: float) -> float:
-        """The right side of (8): xi (A + B) + (1 - xi)(C + D), i.e. (10) with Q^k = A + B, Q^I = C + D."""
+        """The right side of (8): xi (A + B) + (1 - xi)(C + D), i.e. (10) with Q^k = A + B and
+        Q^I = C + D."""
         return xi * (self.A + self.B) + (1 - xi) * (self.C + self.D)
 
 
@@ -83,8 +84,9 @@ def solutions(inst: Instance) -> str:
     return "none"
 
 
-def random_instance(rng: np.random.Generator, *, assumption: bool = True,
-                    scale: float = 20.0) -> Instance:
+def random_instance(
+    rng: np.random.Generator, *, assumption: bool = True, scale: float = 20.0
+) -> Instance:
     """A random instance, with (A - C)(B - D) >= 0 when ``assumption`` and < 0 otherwise.
 
     C and D are uniform in [-scale, scale]; the gaps A - C and B - D have magnitudes uniform in
@@ -106,8 +108,14 @@ def random_instance(rng: np.random.Generator, *, assumption: bool = True,
         g1, g2 = max(g1, 1e-3), max(g2, 1e-3)  # strictly opposite signs
         gaps = (sign * g1, -sign * g2)
     mu, nu = rng.uniform(0.0, 1.0, size=2)
-    return Instance(A=float(C + gaps[0]), B=float(D + gaps[1]), C=float(C), D=float(D),
-                    mu=float(mu), nu=float(nu))
+    return Instance(
+        A=float(C + gaps[0]),
+        B=float(D + gaps[1]),
+        C=float(C),
+        D=float(D),
+        mu=float(mu),
+        nu=float(nu),
+    )
 
 
 def check_instance(inst: Instance, tol: float = 1e-9) -> dict[str, float | bool]:
@@ -122,8 +130,13 @@ def check_instance(inst: Instance, tol: float = 1e-9) -> dict[str, float | bool]
     lo, hi = min(inst.mu, inst.nu), max(inst.mu, inst.nu)
     size = max(1.0, abs(inst.A), abs(inst.B), abs(inst.C), abs(inst.D))
     if np.isnan(xi):
-        return {"xi": xi, "position": float("nan"), "in_interval": False,
-                "residual": float("nan"), "identity": False}
+        return {
+            "xi": xi,
+            "position": float("nan"),
+            "in_interval": False,
+            "residual": float("nan"),
+            "identity": False,
+        }
     residual = abs(inst.q_value() - inst.decomposed(xi))
     position = (xi - lo) / (hi - lo) if hi > lo else float("nan")
     return {
@@ -141,9 +154,18 @@ def check_many(n: int, seed: int = 0, *, assumption: bool = True) -> pd.DataFram
     rows = []
     for _ in range(n):
         inst = random_instance(rng, assumption=assumption)
-        rows.append({"A": inst.A, "B": inst.B, "C": inst.C, "D": inst.D,
-                     "mu": inst.mu, "nu": inst.nu, "product": inst.product,
-                     **check_instance(inst)})
+        rows.append(
+            {
+                "A": inst.A,
+                "B": inst.B,
+                "C": inst.C,
+                "D": inst.D,
+                "mu": inst.mu,
+                "nu": inst.nu,
+                "product": inst.product,
+                **check_instance(inst),
+            }
+        )
     return pd.DataFrame(rows)
 
 

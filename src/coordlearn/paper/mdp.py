@@ -93,17 +93,20 @@ def company_mdp(gamma: float = 0.9) -> MDP:
         for t, p in row.items():
             P[i, j, COMPANY_STATES.index(t)] = p
         R[i, j] = COMPANY_STATE_REWARDS[s]
-    return MDP(COMPANY_STATES, COMPANY_ACTIONS, P, R, gamma,
-               COMPANY_STATE_LABELS, COMPANY_ACTION_LABELS)
+    return MDP(
+        COMPANY_STATES, COMPANY_ACTIONS, P, R, gamma, COMPANY_STATE_LABELS, COMPANY_ACTION_LABELS
+    )
 
 
 def bellman_backup(mdp: MDP, Q: np.ndarray) -> np.ndarray:
-    """The Bellman optimality operator: (TQ)(s, a) = R(s, a) + gamma sum_s' P(s, a, s') max_a' Q(s', a')."""
+    """The Bellman optimality operator:
+    (TQ)(s, a) = R(s, a) + gamma sum_s' P(s, a, s') max_a' Q(s', a')."""
     return mdp.R + mdp.gamma * mdp.P @ Q.max(axis=1)
 
 
-def value_iteration(mdp: MDP, tol: float = 1e-12, max_iter: int = 100_000
-                    ) -> tuple[np.ndarray, np.ndarray, int]:
+def value_iteration(
+    mdp: MDP, tol: float = 1e-12, max_iter: int = 100_000
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Q* by repeated Bellman backups, starting from Q = 0.
 
     The operator is a gamma-contraction in the max norm, so the error after k sweeps is at
@@ -159,10 +162,18 @@ class QLearningResult:
     visits: np.ndarray
 
 
-def q_learning(mdp: MDP, n_steps: int, *, seed: int = 0, start_state: int = 0,
-               alpha: float | None = None, alpha_power: float = 0.8,
-               epsilon: float = 1.0, Q_star: np.ndarray | None = None,
-               record_every: int = 100) -> QLearningResult:
+def q_learning(
+    mdp: MDP,
+    n_steps: int,
+    *,
+    seed: int = 0,
+    start_state: int = 0,
+    alpha: float | None = None,
+    alpha_power: float = 0.8,
+    epsilon: float = 1.0,
+    Q_star: np.ndarray | None = None,
+    record_every: int = 100,
+) -> QLearningResult:
     """Tabular Q-learning, equation (2), along one long trajectory of the MDP.
 
     At each step t the agent in state s picks an action a (uniformly at random with
@@ -218,5 +229,9 @@ def q_learning(mdp: MDP, n_steps: int, *, seed: int = 0, start_state: int = 0,
         if Q_star is not None and (t + 1) % record_every == 0:
             steps.append(t + 1)
             errors.append(float(np.max(np.abs(np.array(Q) - Q_star))))
-    return QLearningResult(np.array(Q), np.array(steps, dtype=np.int64), np.array(errors),
-                           np.array(visits, dtype=np.int64))
+    return QLearningResult(
+        np.array(Q),
+        np.array(steps, dtype=np.int64),
+        np.array(errors),
+        np.array(visits, dtype=np.int64),
+    )

@@ -12,8 +12,9 @@ action arrows (a learnt policy) and cell paths (sampled trajectories, Fig. 6).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Any
 
 import matplotlib
 
@@ -21,6 +22,7 @@ matplotlib.use("Agg", force=True)
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
@@ -36,7 +38,7 @@ BLOCKED_COLOR = "#4a4a4a"
 WALL_COLOR = "black"
 GRID_COLOR = "#c8c8c8"
 
-STYLE = {
+STYLE: dict[str, Any] = {
     "figure.dpi": 110,
     "savefig.dpi": 110,
     "font.size": 10,
@@ -55,7 +57,8 @@ def setup() -> None:
     Call once at the top of a notebook.  Outside IPython only the backend and style are set.
     """
     matplotlib.use("Agg", force=True)
-    matplotlib.rcParams.update(STYLE)
+    params: Any = matplotlib.rcParams  # its type stubs take literal keys only
+    params.update(STYLE)
     try:
         from IPython import get_ipython
     except ImportError:  # pragma: no cover - IPython is there whenever a notebook runs
@@ -68,16 +71,16 @@ def setup() -> None:
     set_matplotlib_formats("png")
 
 
-def new_figure(width: float, height: float, nrows: int = 1, ncols: int = 1,
-               **subplot_kw) -> tuple[Figure, np.ndarray]:
+def new_figure(
+    width: float, height: float, nrows: int = 1, ncols: int = 1, **subplot_kw
+) -> tuple[Figure, np.ndarray]:
     """A Figure (no pyplot) with constrained layout and an ``(nrows, ncols)`` array of Axes."""
     fig = Figure(figsize=(width, height), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, subplot_kw=subplot_kw or None)
     return fig, axes
 
 
-def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}",
-             index: bool = False):
+def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}", index: bool = False):
     """A DataFrame as a Markdown table (an IPython ``Markdown`` object).
 
     myst-nb renders it as a table of the book (``nb_render_markdown_format: myst``); nbval
@@ -97,8 +100,10 @@ def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}",
             return f.format(v)
         return str(v).replace("|", "\\|").replace("\n", " ")
 
-    lines = ["| " + " | ".join(c.replace("|", "\\|") for c in cols) + " |",
-             "|" + "|".join("---" for _ in cols) + "|"]
+    lines = [
+        "| " + " | ".join(c.replace("|", "\\|") for c in cols) + " |",
+        "|" + "|".join("---" for _ in cols) + "|",
+    ]
     for row in df.itertuples(index=False):
         lines.append("| " + " | ".join(fmt(c, v) for c, v in zip(cols, row)) + " |")
     return Markdown("\n".join(lines))
@@ -137,7 +142,7 @@ def _edge(r: int, c: int, dr: int, dc: int) -> tuple[tuple[float, float], tuple[
 
 def _cell_label_size(ax: Axes, domain: Domain) -> float:
     """A font size (points) that fits about three characters in one cell of this axes."""
-    fig = ax.get_figure()
+    fig: Any = ax.get_figure()  # a Figure or a SubFigure: both know their size
     pos = ax.get_position()
     w_in = pos.width * fig.get_figwidth() / domain.width
     h_in = pos.height * fig.get_figheight() / domain.height
@@ -165,12 +170,19 @@ class Heat:
     fmt: str = "{:.2f}"
 
 
-def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
-                arrows: Sequence[int] | np.ndarray | None = None,
-                paths: Iterable[Sequence[int]] | None = None,
-                path_colors: Sequence[str] | None = None,
-                show_robots: bool = True, show_walls: bool = True,
-                title: str | None = None, label_size: float | None = None):
+def draw_domain(
+    ax: Axes,
+    domain: Domain,
+    *,
+    heat: Heat | None = None,
+    arrows: Sequence[int] | np.ndarray | None = None,
+    paths: Iterable[Sequence[int]] | None = None,
+    path_colors: Sequence[str] | None = None,
+    show_robots: bool = True,
+    show_walls: bool = True,
+    title: str | None = None,
+    label_size: float | None = None,
+):
     """Draw one grid domain on ``ax``.
 
     Args:
@@ -194,10 +206,14 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
     size = label_size if label_size is not None else _cell_label_size(ax, domain)
 
     # Blocked cells.
-    blocked = [Rectangle((c, r), 1, 1) for r in range(H) for c in range(W)
-               if domain.cell_index[r, c] < 0]
-    ax.add_collection(PatchCollection(blocked, facecolor=BLOCKED_COLOR, edgecolor=BLOCKED_COLOR,
-                                      linewidth=0.5, zorder=1))
+    blocked = [
+        Rectangle((c, r), 1, 1) for r in range(H) for c in range(W) if domain.cell_index[r, c] < 0
+    ]
+    ax.add_collection(
+        PatchCollection(
+            blocked, facecolor=BLOCKED_COLOR, edgecolor=BLOCKED_COLOR, linewidth=0.5, zorder=1
+        )
+    )
 
     # Free cells: white, or coloured by value.
     cells = [Rectangle((c, r), 1, 1) for r, c in domain.coords]
@@ -211,28 +227,44 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
         hi = heat.vmax if heat.vmax is not None else (float(finite.max()) if finite.size else 1.0)
         if hi <= lo:
             hi = lo + 1.0
-        mappable = PatchCollection(cells, cmap=heat.cmap, norm=Normalize(lo, hi),
-                                   edgecolor=GRID_COLOR, linewidth=0.5, zorder=1)
+        mappable = PatchCollection(
+            cells,
+            cmap=heat.cmap,
+            norm=Normalize(lo, hi),
+            edgecolor=GRID_COLOR,
+            linewidth=0.5,
+            zorder=1,
+        )
         mappable.set_array(np.ma.masked_invalid(vals))
         mappable.cmap.set_bad("#eeeeee")
         ax.add_collection(mappable)
         if heat.colorbar:
-            ax.get_figure().colorbar(mappable, ax=ax, shrink=0.8, label=heat.label)
+            fig: Any = ax.get_figure()
+            fig.colorbar(mappable, ax=ax, shrink=0.8, label=heat.label)
         if heat.annotate:
+            norm: Any = mappable.norm
             for s, (r, c) in enumerate(domain.coords):
                 if np.isfinite(vals[s]):
-                    shade = mappable.norm(vals[s])
-                    ax.text(c + 0.5, r + 0.5, heat.fmt.format(vals[s]), ha="center",
-                            va="center", fontsize=size * 0.8, zorder=4,
-                            color="white" if shade < 0.5 else "black")
+                    shade = norm(vals[s])
+                    ax.text(
+                        c + 0.5,
+                        r + 0.5,
+                        heat.fmt.format(vals[s]),
+                        ha="center",
+                        va="center",
+                        fontsize=size * 0.8,
+                        zorder=4,
+                        color="white" if shade < 0.5 else "black",
+                    )
     else:
-        ax.add_collection(PatchCollection(cells, facecolor="white", edgecolor=GRID_COLOR,
-                                          linewidth=0.5, zorder=1))
+        ax.add_collection(
+            PatchCollection(cells, facecolor="white", edgecolor=GRID_COLOR, linewidth=0.5, zorder=1)
+        )
 
     # Walls: the outline of the free area (against blocked cells or the grid's edge) and the
     # thin walls between two free cells.
     outline = []
-    for s, (r, c) in enumerate(domain.coords):
+    for r, c in domain.coords:
         for dr, dc in OFFSETS:
             rr, cc = r + dr, c + dc
             if not (0 <= rr < H and 0 <= cc < W) or domain.cell_index[rr, cc] < 0:
@@ -243,8 +275,9 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
         for s, t in thin_walls(domain):
             (r1, c1), (r2, c2) = domain.coords[s], domain.coords[t]
             thin.append(_edge(int(r1), int(c1), int(r2 - r1), int(c2 - c1)))
-        ax.add_collection(LineCollection(thin, colors=WALL_COLOR, linewidths=3.0, zorder=3,
-                                         capstyle="round"))
+        ax.add_collection(
+            LineCollection(thin, colors=WALL_COLOR, linewidths=3.0, zorder=3, capstyle="round")
+        )
 
     if arrows is not None:
         acts = np.asarray(arrows, dtype=int)
@@ -255,22 +288,36 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
                 continue
             r, c = domain.coords[s]
             dr, dc = OFFSETS[a]
-            ax.annotate("", xy=(c + 0.5 + 0.32 * dc, r + 0.5 + 0.32 * dr),
-                        xytext=(c + 0.5 - 0.18 * dc, r + 0.5 - 0.18 * dr),
-                        arrowprops=dict(arrowstyle="-|>", color="black", lw=1.0,
-                                        shrinkA=0, shrinkB=0), zorder=5)
+            ax.annotate(
+                "",
+                xy=(c + 0.5 + 0.32 * dc, r + 0.5 + 0.32 * dr),
+                xytext=(c + 0.5 - 0.18 * dc, r + 0.5 - 0.18 * dr),
+                arrowprops=dict(arrowstyle="-|>", color="black", lw=1.0, shrinkA=0, shrinkB=0),
+                zorder=5,
+            )
 
     if paths is not None:
         for k, path in enumerate(paths):
-            color = (path_colors[k] if path_colors is not None
-                     else ROBOT_COLORS[k % len(ROBOT_COLORS)])
+            color = (
+                path_colors[k] if path_colors is not None else ROBOT_COLORS[k % len(ROBOT_COLORS)]
+            )
             pts = [(domain.coords[s][1] + 0.5, domain.coords[s][0] + 0.5) for s in path]
             for p, q in zip(pts[:-1], pts[1:]):
                 if p == q:
                     continue
-                ax.add_patch(FancyArrowPatch(p, q, arrowstyle="-|>", mutation_scale=8,
-                                             color=color, lw=1.4, zorder=6,
-                                             shrinkA=2, shrinkB=2))
+                ax.add_patch(
+                    FancyArrowPatch(
+                        p,
+                        q,
+                        arrowstyle="-|>",
+                        mutation_scale=8,
+                        color=color,
+                        lw=1.4,
+                        zorder=6,
+                        shrinkA=2,
+                        shrinkB=2,
+                    )
+                )
 
     if show_robots:
         labels: dict[int, list[tuple[str, str, str]]] = {}
@@ -280,14 +327,25 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
             labels.setdefault(domain.goals[0], []).append(("G", "black", "bold"))
         else:
             for k in (0, 1):
-                labels.setdefault(domain.goals[k], []).append((f"G{k + 1}", ROBOT_COLORS[k], "normal"))
+                labels.setdefault(domain.goals[k], []).append(
+                    (f"G{k + 1}", ROBOT_COLORS[k], "normal")
+                )
         for s, items in labels.items():
             r, c = domain.coords[s]
             m = len(items)
             for i, (text, color, weight) in enumerate(items):
                 y = r + 0.5 + (i - (m - 1) / 2) * 0.36
-                ax.text(c + 0.5, y, text, ha="center", va="center", color=color,
-                        fontsize=size * (0.85 if m > 1 else 1.0), fontweight=weight, zorder=7)
+                ax.text(
+                    c + 0.5,
+                    y,
+                    text,
+                    ha="center",
+                    va="center",
+                    color=color,
+                    fontsize=size * (0.85 if m > 1 else 1.0),
+                    fontweight=weight,
+                    zorder=7,
+                )
 
     ax.set_xlim(-0.05, W + 0.05)
     ax.set_ylim(H + 0.05, -0.05)
@@ -301,10 +359,17 @@ def draw_domain(ax: Axes, domain: Domain, *, heat: Heat | None = None,
     return mappable
 
 
-def draw_domains(domains: Sequence[Domain], ncols: int | None = None, *,
-                 rows: Sequence[Sequence[int]] | None = None, width: float = 7.5,
-                 same_scale: bool = True, max_row_height: float | None = None,
-                 panel_letters: bool = True, **kwargs) -> Figure:
+def draw_domains(
+    domains: Sequence[Domain],
+    ncols: int | None = None,
+    *,
+    rows: Sequence[Sequence[int]] | None = None,
+    width: float = 7.5,
+    same_scale: bool = True,
+    max_row_height: float | None = None,
+    panel_letters: bool = True,
+    **kwargs,
+) -> Figure:
     """Several domains in one figure, titled "(a) HG", "(b) TTG", ... like the paper's panels.
 
     Args:
@@ -344,8 +409,9 @@ def draw_domains(domains: Sequence[Domain], ncols: int | None = None, *,
         filler = width / unit - sum(ratios)
         if filler > 1e-9:
             ratios.append(filler)
-        axes = sub.subplots(1, len(ratios), squeeze=False,
-                            gridspec_kw={"width_ratios": ratios, "wspace": 0.0})[0]
+        axes = sub.subplots(
+            1, len(ratios), squeeze=False, gridspec_kw={"width_ratios": ratios, "wspace": 0.0}
+        )[0]
         for ax in axes:
             ax.set_axis_off()
         row_kwargs = dict(kwargs)
@@ -363,7 +429,10 @@ def draw_domains(domains: Sequence[Domain], ncols: int | None = None, *,
 
 #: Where the company MDP's states sit: columns unknown / famous, rows poor (top) / rich.
 COMPANY_LAYOUT = {"PU": (0.0, 1.0), "PF": (1.0, 1.0), "RU": (0.0, 0.0), "RF": (1.0, 0.0)}
-ACTION_STYLES = {"S": dict(color="#1f77b4", linestyle="-"), "A": dict(color="#ff7f0e", linestyle="--")}
+ACTION_STYLES: dict[str, dict[str, Any]] = {
+    "S": dict(color="#1f77b4", linestyle="-"),
+    "A": dict(color="#ff7f0e", linestyle="--"),
+}
 
 
 def _fraction(p: float) -> str:
@@ -373,8 +442,9 @@ def _fraction(p: float) -> str:
     return f"{p:.2f}"
 
 
-def draw_mdp(ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None,
-             node_radius: float = 0.2) -> None:
+def draw_mdp(
+    ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None, node_radius: float = 0.2
+) -> None:
     """A state-transition drawing of a small MDP (:class:`coordlearn.mdp.MDP`).
 
     States are circles (labelled with name, long name and reward); each transition
@@ -382,8 +452,11 @@ def draw_mdp(ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None
     probability.  ``layout`` maps state names to (x, y) positions (default: the company MDP's).
     """
     layout = layout or COMPANY_LAYOUT
-    styles = ACTION_STYLES if set(mdp.actions) <= set(ACTION_STYLES) else {
-        a: dict(color=f"C{i}", linestyle="-") for i, a in enumerate(mdp.actions)}
+    styles = (
+        ACTION_STYLES
+        if set(mdp.actions) <= set(ACTION_STYLES)
+        else {a: dict(color=f"C{i}", linestyle="-") for i, a in enumerate(mdp.actions)}
+    )
     centre = np.mean(np.array(list(layout.values())), axis=0)
     circles = {}
     for i, name in enumerate(mdp.states):
@@ -393,9 +466,18 @@ def draw_mdp(ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None
         circles[name] = circ
         long = mdp.state_labels[i] if mdp.state_labels else ""
         reward = mdp.R[i].max()
-        ax.text(x, y + 0.05, name, ha="center", va="center", fontsize=12, fontweight="bold", zorder=4)
-        ax.text(x, y - 0.06, f"{long}\nR = {reward:+g}" if long else f"R = {reward:+g}",
-                ha="center", va="center", fontsize=7.5, zorder=4)
+        ax.text(
+            x, y + 0.05, name, ha="center", va="center", fontsize=12, fontweight="bold", zorder=4
+        )
+        ax.text(
+            x,
+            y - 0.06,
+            f"{long}\nR = {reward:+g}" if long else f"R = {reward:+g}",
+            ha="center",
+            va="center",
+            fontsize=7.5,
+            zorder=4,
+        )
     for i, s in enumerate(mdp.states):
         for j, a in enumerate(mdp.actions):
             style = styles[a]
@@ -413,34 +495,71 @@ def draw_mdp(ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None
                     a1, a2 = ang + 0.5, ang - 0.5
                     p1 = (x0 + node_radius * math.cos(a1), y0 + node_radius * math.sin(a1))
                     p2 = (x0 + node_radius * math.cos(a2), y0 + node_radius * math.sin(a2))
-                    ax.add_patch(FancyArrowPatch(p1, p2, connectionstyle="arc3,rad=-1.9",
-                                                 arrowstyle="-|>", mutation_scale=11, lw=1.3,
-                                                 zorder=2, **style))
+                    ax.add_patch(
+                        FancyArrowPatch(
+                            p1,
+                            p2,
+                            connectionstyle="arc3,rad=-1.9",
+                            arrowstyle="-|>",
+                            mutation_scale=11,
+                            lw=1.3,
+                            zorder=2,
+                            **style,
+                        )
+                    )
                     lx = x0 + (node_radius + 0.17) * math.cos(ang)
                     ly = y0 + (node_radius + 0.17) * math.sin(ang)
                 else:
                     x1, y1 = layout[t]
-                    ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1),
-                                                 connectionstyle=f"arc3,rad={rad}",
-                                                 patchA=circles[s], patchB=circles[t],
-                                                 arrowstyle="-|>", mutation_scale=11, lw=1.3,
-                                                 zorder=2, **style))
+                    ax.add_patch(
+                        FancyArrowPatch(
+                            (x0, y0),
+                            (x1, y1),
+                            connectionstyle=f"arc3,rad={rad}",
+                            patchA=circles[s],
+                            patchB=circles[t],
+                            arrowstyle="-|>",
+                            mutation_scale=11,
+                            lw=1.3,
+                            zorder=2,
+                            **style,
+                        )
+                    )
                     # A point of matplotlib's arc3 curve: the quadratic Bezier curve with
                     # control point mid + rad * (dy, -dx) (valid in equal-aspect axes).
                     dx, dy = x1 - x0, y1 - y0
                     cx, cy = (x0 + x1) / 2 + rad * dy, (y0 + y1) / 2 - rad * dx
                     u = along
-                    lx = (1 - u) ** 2 * x0 + 2 * u * (1 - u) * cx + u ** 2 * x1
-                    ly = (1 - u) ** 2 * y0 + 2 * u * (1 - u) * cy + u ** 2 * y1
-                ax.text(lx, ly, f"{a}: {_fraction(p)}", ha="center", va="center", fontsize=8,
-                        color=style["color"], zorder=5,
-                        bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9))
-    handles = [Line2D([], [], lw=1.5, **styles[a],
-                                       label=(f"{a} = {mdp.action_labels[j]}"
-                                              if mdp.action_labels else a))
-               for j, a in enumerate(mdp.actions)]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.02), ncol=len(handles),
-              frameon=False)
+                    lx = (1 - u) ** 2 * x0 + 2 * u * (1 - u) * cx + u**2 * x1
+                    ly = (1 - u) ** 2 * y0 + 2 * u * (1 - u) * cy + u**2 * y1
+                ax.text(
+                    lx,
+                    ly,
+                    f"{a}: {_fraction(p)}",
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color=style["color"],
+                    zorder=5,
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9),
+                )
+    handles = [
+        Line2D(
+            [],
+            [],
+            lw=1.5,
+            **styles[a],
+            label=(f"{a} = {mdp.action_labels[j]}" if mdp.action_labels else a),
+        )
+        for j, a in enumerate(mdp.actions)
+    ]
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, 0.02),
+        ncol=len(handles),
+        frameon=False,
+    )
     xs = [p[0] for p in layout.values()]
     ys = [p[1] for p in layout.values()]
     ax.set_xlim(min(xs) - 0.6, max(xs) + 0.6)
@@ -452,8 +571,13 @@ def draw_mdp(ax: Axes, mdp, layout: dict[str, tuple[float, float]] | None = None
 # --------------------------------------------------------------------------- Lemma 1
 
 
-def plot_lemma_check(holds: pd.DataFrame, fails: pd.DataFrame, counterexample,
-                     mu: float | None = None, nu: float | None = None) -> Figure:
+def plot_lemma_check(
+    holds: pd.DataFrame,
+    fails: pd.DataFrame,
+    counterexample,
+    mu: float | None = None,
+    nu: float | None = None,
+) -> Figure:
     """Fig. 4.A of the book: where the solution xi of (8) lies, with and without the assumption.
 
     Panel (a) draws xi = w nu + (1 - w) mu against the weight w = (A - C) / d for the
@@ -473,24 +597,49 @@ def plot_lemma_check(holds: pd.DataFrame, fails: pd.DataFrame, counterexample,
     ax.axhspan(min(mu, nu), max(mu, nu), color="grey", alpha=0.15, label=r"$[\nu, \mu]$")
     ax.plot(w, xi_of_weight(w, mu=mu, nu=nu), color="black", label=r"$\xi(w)$")
     d = counterexample.denominator
-    ax.plot([(counterexample.A - counterexample.C) / d], [check_instance(counterexample)["xi"]],
-            "x", color=ROBOT_COLORS[1], ms=9, mew=2, label="counterexample")
+    ax.plot(
+        [(counterexample.A - counterexample.C) / d],
+        [check_instance(counterexample)["xi"]],
+        "x",
+        color=ROBOT_COLORS[1],
+        ms=9,
+        mew=2,
+        label="counterexample",
+    )
     ax.set(xlabel=r"weight $w = (A - C)/d$", ylabel=r"$\xi$", title="(a)")
     ax.legend(loc="upper right")
     ax = axes[0, 1]
-    for frame, color, label in [(holds, ROBOT_COLORS[0], r"$(A-C)(B-D) \geq 0$"),
-                                (fails, ROBOT_COLORS[1], r"$(A-C)(B-D) < 0$")]:
+    for frame, color, label in [
+        (holds, ROBOT_COLORS[0], r"$(A-C)(B-D) \geq 0$"),
+        (fails, ROBOT_COLORS[1], r"$(A-C)(B-D) < 0$"),
+    ]:
         weight = (frame["A"] - frame["C"]) / (frame["A"] - frame["C"] + frame["B"] - frame["D"])
         ax.plot(weight, frame["position"], ".", ms=3, color=color, label=label)
     ax.axhspan(0, 1, color="grey", alpha=0.15)
-    ax.set(xlim=(-1.5, 2.5), ylim=(-1.5, 2.5), xlabel=r"weight $w$",
-           ylabel=r"position of $\xi$ in $[\min, \max]$", title="(b)")
+    ax.set(
+        xlim=(-1.5, 2.5),
+        ylim=(-1.5, 2.5),
+        xlabel=r"weight $w$",
+        ylabel=r"position of $\xi$ in $[\min, \max]$",
+        title="(b)",
+    )
     ax.legend(loc="upper right", markerscale=4)
     return fig
 
 
-__all__ = ["ACTIONS", "ROBOT_COLORS", "Heat", "draw_domain", "draw_domains", "draw_mdp", "md_table",
-           "new_figure", "plot_lemma_check", "setup", "thin_walls"]
+__all__ = [
+    "ACTIONS",
+    "ROBOT_COLORS",
+    "Heat",
+    "draw_domain",
+    "draw_domains",
+    "draw_mdp",
+    "md_table",
+    "new_figure",
+    "plot_lemma_check",
+    "setup",
+    "thin_walls",
+]
 
 
 # --------------------------------------------------------------------------- Fig. 3: Q_i and Q_c
@@ -507,9 +656,15 @@ def _greedy_label(row: np.ndarray) -> str:
     return "/".join(ACTIONS[a] for a in best)
 
 
-def q_relation_frame(domain: Domain, q: np.ndarray, qc: np.ndarray, present: np.ndarray,
-                     robot: int, cells: Sequence[int],
-                     gamma: float | None = None) -> pd.DataFrame:
+def q_relation_frame(
+    domain: Domain,
+    q: np.ndarray,
+    qc: np.ndarray,
+    present: np.ndarray,
+    robot: int,
+    cells: Sequence[int],
+    gamma: float | None = None,
+) -> pd.DataFrame:
     """The numbers behind Fig. 3: robot ``robot``'s Q_i row in each of ``cells`` and the Q_c
     rows of the joint states it holds there, one row per (cell, table, other robot's cell).
 
@@ -533,23 +688,42 @@ def q_relation_frame(domain: Domain, q: np.ndarray, qc: np.ndarray, present: np.
 
     rows = []
     for s in cells:
-        rows.append({"cell": where(s), "table": "Q_i", "other robot at": "",
-                     **{a: float(v) for a, v in zip(ACTIONS, q[robot, s])},
-                     "greedy": _greedy_label(q[robot, s]),
-                     **({"γ max Q_i(s')": bootstrap(q[robot, s], s)} if gamma is not None else {})})
+        rows.append(
+            {
+                "cell": where(s),
+                "table": "Q_i",
+                "other robot at": "",
+                **{a: float(v) for a, v in zip(ACTIONS, q[robot, s])},
+                "greedy": _greedy_label(q[robot, s]),
+                **({"γ max Q_i(s')": bootstrap(q[robot, s], s)} if gamma is not None else {}),
+            }
+        )
         for j in range(n):
             if present[robot, s * n + j]:
                 row = qc[robot, s * n + j]
-                rows.append({"cell": where(s), "table": "Q_c", "other robot at": where(j),
-                             **{a: float(v) for a, v in zip(ACTIONS, row)},
-                             "greedy": _greedy_label(row),
-                             **({"γ max Q_i(s')": bootstrap(row, s)} if gamma is not None else {})})
+                rows.append(
+                    {
+                        "cell": where(s),
+                        "table": "Q_c",
+                        "other robot at": where(j),
+                        **{a: float(v) for a, v in zip(ACTIONS, row)},
+                        "greedy": _greedy_label(row),
+                        **({"γ max Q_i(s')": bootstrap(row, s)} if gamma is not None else {}),
+                    }
+                )
     return pd.DataFrame(rows)
 
 
-def draw_q_relation(ax: Axes, domain: Domain, q: np.ndarray, qc: np.ndarray,
-                    present: np.ndarray, robot: int, cell: int,
-                    title: str | None = None) -> None:
+def draw_q_relation(
+    ax: Axes,
+    domain: Domain,
+    q: np.ndarray,
+    qc: np.ndarray,
+    present: np.ndarray,
+    robot: int,
+    cell: int,
+    title: str | None = None,
+) -> None:
     """One panel of Fig. 3: robot ``robot`` at ``cell``.
 
     Every cell where the other robot stands in a joint state that the robot's Q_c holds for
@@ -567,42 +741,92 @@ def draw_q_relation(ax: Axes, domain: Domain, q: np.ndarray, qc: np.ndarray,
         label = _greedy_label(row)
         color = ACTION_COLORS[ACTIONS.index(label)] if "/" not in label else TIE_COLOR
         r, c = domain.coords[j]
-        ax.add_patch(Rectangle((c, r), 1, 1, facecolor=color, edgecolor=GRID_COLOR,
-                               linewidth=0.5, zorder=2))
-        ax.text(c + 0.5, r + 0.5, label, ha="center", va="center",
-                fontsize=size * (0.7 if "/" in label else 1.0), zorder=4)
+        ax.add_patch(
+            Rectangle((c, r), 1, 1, facecolor=color, edgecolor=GRID_COLOR, linewidth=0.5, zorder=2)
+        )
+        ax.text(
+            c + 0.5,
+            r + 0.5,
+            label,
+            ha="center",
+            va="center",
+            fontsize=size * (0.7 if "/" in label else 1.0),
+            zorder=4,
+        )
     r, c = domain.coords[cell]
-    ax.add_patch(Rectangle((c, r), 1, 1, facecolor="white", edgecolor=ROBOT_COLORS[robot],
-                           linewidth=2.5, zorder=4))
+    ax.add_patch(
+        Rectangle(
+            (c, r), 1, 1, facecolor="white", edgecolor=ROBOT_COLORS[robot], linewidth=2.5, zorder=4
+        )
+    )
     a = int(np.argmax(q[robot, cell]))
     dr, dc = OFFSETS[a]
-    ax.annotate("", xy=(c + 0.5 + 0.42 * dc, r + 0.5 + 0.42 * dr),
-                xytext=(c + 0.5 - 0.1 * dc, r + 0.5 - 0.1 * dr),
-                arrowprops=dict(arrowstyle="-|>", color="black", lw=1.8, mutation_scale=14,
-                                shrinkA=0, shrinkB=0), zorder=6)
-    ax.text(c + 0.5 - 0.25 * (dc or 1), r + 0.5 - 0.25 * (dr or 1), f"R{robot + 1}",
-            ha="center", va="center", color=ROBOT_COLORS[robot], fontsize=size * 0.8,
-            fontweight="bold", zorder=7)
+    ax.annotate(
+        "",
+        xy=(c + 0.5 + 0.42 * dc, r + 0.5 + 0.42 * dr),
+        xytext=(c + 0.5 - 0.1 * dc, r + 0.5 - 0.1 * dr),
+        arrowprops=dict(
+            arrowstyle="-|>", color="black", lw=1.8, mutation_scale=14, shrinkA=0, shrinkB=0
+        ),
+        zorder=6,
+    )
+    ax.text(
+        c + 0.5 - 0.25 * (dc or 1),
+        r + 0.5 - 0.25 * (dr or 1),
+        f"R{robot + 1}",
+        ha="center",
+        va="center",
+        color=ROBOT_COLORS[robot],
+        fontsize=size * 0.8,
+        fontweight="bold",
+        zorder=7,
+    )
     g = domain.goals[robot]
     gr, gc = domain.coords[g]
-    ax.text(gc + 0.5, gr + 0.5, f"G{robot + 1}", ha="center", va="center",
-            color=ROBOT_COLORS[robot], fontsize=size, zorder=7)
+    ax.text(
+        gc + 0.5,
+        gr + 0.5,
+        f"G{robot + 1}",
+        ha="center",
+        va="center",
+        color=ROBOT_COLORS[robot],
+        fontsize=size,
+        zorder=7,
+    )
 
 
-def plot_q_relation(domain: Domain, q: np.ndarray, qc: np.ndarray, present: np.ndarray,
-                    robot: int, cells: Sequence[int], width: float = 7.5) -> Figure:
+def plot_q_relation(
+    domain: Domain,
+    q: np.ndarray,
+    qc: np.ndarray,
+    present: np.ndarray,
+    robot: int,
+    cells: Sequence[int],
+    width: float = 7.5,
+) -> Figure:
     """Fig. 3 from a learned IDL run: one :func:`draw_q_relation` panel per cell in ``cells``,
     titled "(a) R1 at (2, 1)" etc., with a legend of the action colours."""
     k = len(cells)
     fig, axes = new_figure(width, width / k * domain.height / domain.width + 0.9, 1, k)
     for i, (ax, s) in enumerate(zip(axes[0], cells)):
         r, c = domain.coords[s]
-        draw_q_relation(ax, domain, q, qc, present, robot, s,
-                        title=f"({chr(ord('a') + i)}) R{robot + 1} at ({r}, {c})")
-    handles = [Rectangle((0, 0), 1, 1, facecolor=col, edgecolor=GRID_COLOR,
-                         label=f"Q_c greedy {a}") for a, col in zip(ACTIONS, ACTION_COLORS)]
-    handles.append(Rectangle((0, 0), 1, 1, facecolor=TIE_COLOR, edgecolor=GRID_COLOR,
-                             label="Q_c tie"))
+        draw_q_relation(
+            ax,
+            domain,
+            q,
+            qc,
+            present,
+            robot,
+            s,
+            title=f"({chr(ord('a') + i)}) R{robot + 1} at ({r}, {c})",
+        )
+    handles: list[Artist] = [
+        Rectangle((0, 0), 1, 1, facecolor=col, edgecolor=GRID_COLOR, label=f"Q_c greedy {a}")
+        for a, col in zip(ACTIONS, ACTION_COLORS)
+    ]
+    handles.append(
+        Rectangle((0, 0), 1, 1, facecolor=TIE_COLOR, edgecolor=GRID_COLOR, label="Q_c tie")
+    )
     handles.append(Line2D([], [], color="black", lw=1.8, marker=">", label="Q_i greedy"))
     fig.legend(handles=handles, loc="outside lower center", ncol=3, frameon=False)
     return fig
