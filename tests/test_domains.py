@@ -8,15 +8,31 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coordlearn.env.domains import (ACTIONS, DOMAIN_NAMES, OFFSETS, MapError, load_domain,
-                                    load_map, parse_map)
+from coordlearn.env.domains import (
+    ACTIONS,
+    DOMAIN_NAMES,
+    OFFSETS,
+    MapError,
+    load_domain,
+    load_map,
+    parse_map,
+)
 from coordlearn.paths import PACKAGE_DATA, maps_dir
 
 MAPS = PACKAGE_DATA / "maps"
 
 #: Free-cell counts as the map headers declare them (README's provenance table).
-CELLS = {"HG": 21, "TTG": 25, "TR": 36, "ISR": 43, "MIT": 50, "PTG": 52, "CIT": 70,
-         "SUNY": 74, "CMU": 133}
+CELLS = {
+    "HG": 21,
+    "TTG": 25,
+    "TR": 36,
+    "ISR": 43,
+    "MIT": 50,
+    "PTG": 52,
+    "CIT": 70,
+    "SUNY": 74,
+    "CMU": 133,
+}
 
 N, E, S, W = (ACTIONS.index(a) for a in "NESW")
 
@@ -24,7 +40,7 @@ N, E, S, W = (ACTIONS.index(a) for a in "NESW")
 def drawing_of(name: str) -> list[str]:
     """The drawing lines of a map file, read without the loader."""
     lines = (MAPS / f"{name.lower()}.txt").read_text(encoding="utf-8").splitlines()
-    drawing = lines[lines.index("") + 1:]
+    drawing = lines[lines.index("") + 1 :]
     while drawing and not drawing[-1].strip():
         drawing.pop()
     return drawing
@@ -88,8 +104,10 @@ def test_hand_read_robot_cells():
     assert ttg.goals[0] == ttg.goals[1] == ttg.cell(2, 0)  # the shared goal G
     assert [rc(ttg, s) for s in ttg.starts] == [(0, 0), (4, 0)]
     assert load_domain("TTG").header["goals"] == "marked"
-    assert all(load_domain(n).header["goals"] == "swap"
-               for n in ("ISR", "MIT", "PTG", "CIT", "SUNY", "CMU"))
+    assert all(
+        load_domain(n).header["goals"] == "swap"
+        for n in ("ISR", "MIT", "PTG", "CIT", "SUNY", "CMU")
+    )
 
 
 @pytest.mark.parametrize("name", DOMAIN_NAMES)
@@ -132,8 +150,11 @@ def test_move_table_matches_drawing(name):
         for a, (dr, dc) in enumerate(OFFSETS):
             rr, cc = r + dr, c + dc
             inside = 0 <= rr < d.height and 0 <= cc < d.width
-            is_open = (inside and grid[2 * rr + 1][2 * cc + 1] != "#"
-                       and grid[2 * r + 1 + dr][2 * c + 1 + dc] == " ")
+            is_open = (
+                inside
+                and grid[2 * rr + 1][2 * cc + 1] != "#"
+                and grid[2 * r + 1 + dr][2 * c + 1 + dc] == " "
+            )
             assert (d.moves[s, a] != s) == is_open, (name, (r, c), ACTIONS[a])
 
 
@@ -142,15 +163,15 @@ def test_ttg_thin_walls():
     d = load_domain("TTG")
     assert d.n_cells == d.height * d.width == 25  # the tunnel is made of thin walls only
     for c in range(4):
-        assert d.moves[d.cell(1, c), S] == d.cell(1, c)   # "+-+-+-+-+ +" under row 1
+        assert d.moves[d.cell(1, c), S] == d.cell(1, c)  # "+-+-+-+-+ +" under row 1
         assert d.moves[d.cell(2, c), N] == d.cell(2, c)
-        assert d.moves[d.cell(2, c), S] == d.cell(2, c)   # "+-+-+-+-+ +" under row 2
+        assert d.moves[d.cell(2, c), S] == d.cell(2, c)  # "+-+-+-+-+ +" under row 2
         assert d.moves[d.cell(3, c), N] == d.cell(3, c)
         assert d.moves[d.cell(2, c), E] == d.cell(2, c + 1)
     assert d.moves[d.cell(1, 4), S] == d.cell(2, 4)
     assert d.moves[d.cell(2, 4), S] == d.cell(3, 4)
-    assert d.moves[d.cell(2, 0), W] == d.cell(2, 0)       # grid edge
-    assert d.moves[d.cell(0, 0), S] == d.cell(1, 0)       # "+ + + + + +" is open
+    assert d.moves[d.cell(2, 0), W] == d.cell(2, 0)  # grid edge
+    assert d.moves[d.cell(0, 0), S] == d.cell(1, 0)  # "+ + + + + +" is open
     g = d.goals[0]
     # both robots have to go round through the tunnel mouth at (2, 4): 4 + 2 + 4 moves
     assert d.distances[d.starts[0], g] == d.distances[d.starts[1], g] == 10
@@ -234,21 +255,31 @@ def char_at(text: str, line: int, col: int) -> str:
     return text.splitlines()[line - 1][col - 1]
 
 
-@pytest.mark.parametrize("old,new,problem", [
-    ("cells: 6", "cells: 7", "header declares 7 cells but the drawing has 6 free cells"),
-    ("|1 . a|", "|1 1 a|", "robot 1 needs exactly one start cell, found 2"),
-    ("|2 . b|", "|. . b|", "robot 2 needs exactly one start cell, found 0"),
-    ("|1 . a|\n+ + + +\n|2 . b|", "|1 . .|\n+ + + +\n|2 . .|",
-     "goal 'a' must be marked exactly once, found 0"),
-    ("|1 . a|\n+ + + +", "|1 .|a|\n+ + +-+", "the goal of robot 1 cannot be reached from its start"),
-    ("|1 . a|", "|1 x a|", "unknown cell character 'x'"),
-    ("|1 . a|", "|1*. a|", "unknown wall character '*'"),
-    ("source: test\n", "", "header lacks the key 'source'"),
-    ("+-+-+-+\n", "", "the drawing needs an odd number of lines (2H+1)"),
-    ("goals: marked", "goals: swap", "goals: swap maps must not mark goals"),
-    ("cells: 6", "cells: six", "cells must be a whole number"),
-    ("cells: 6", "cells 6", "header line is not 'key: value'"),
-])
+@pytest.mark.parametrize(
+    "old,new,problem",
+    [
+        ("cells: 6", "cells: 7", "header declares 7 cells but the drawing has 6 free cells"),
+        ("|1 . a|", "|1 1 a|", "robot 1 needs exactly one start cell, found 2"),
+        ("|2 . b|", "|. . b|", "robot 2 needs exactly one start cell, found 0"),
+        (
+            "|1 . a|\n+ + + +\n|2 . b|",
+            "|1 . .|\n+ + + +\n|2 . .|",
+            "goal 'a' must be marked exactly once, found 0",
+        ),
+        (
+            "|1 . a|\n+ + + +",
+            "|1 .|a|\n+ + +-+",
+            "the goal of robot 1 cannot be reached from its start",
+        ),
+        ("|1 . a|", "|1 x a|", "unknown cell character 'x'"),
+        ("|1 . a|", "|1*. a|", "unknown wall character '*'"),
+        ("source: test\n", "", "header lacks the key 'source'"),
+        ("+-+-+-+\n", "", "the drawing needs an odd number of lines (2H+1)"),
+        ("goals: marked", "goals: swap", "goals: swap maps must not mark goals"),
+        ("cells: 6", "cells: six", "cells must be a whole number"),
+        ("cells: 6", "cells 6", "header line is not 'key: value'"),
+    ],
+)
 def test_malformed_map_names_file_line_column_and_problem(tmp_path, old, new, problem):
     if old == "+-+-+-+\n":  # drop the frame's last line only
         text = BASE[: BASE.rindex(old)]
@@ -285,9 +316,14 @@ def test_error_locations_point_at_the_culprit(tmp_path):
     assert 1 <= line <= 6  # within the header
 
 
-@pytest.mark.parametrize("old,new,key_line", [("cells: 6", "cells: 7", 4),
-                                              ("cells: 6", "cells: six", 4),
-                                              ("goals: marked", "goals: maybe", 5)])
+@pytest.mark.parametrize(
+    "old,new,key_line",
+    [
+        ("cells: 6", "cells: 7", 4),
+        ("cells: 6", "cells: six", 4),
+        ("goals: marked", "goals: maybe", 5),
+    ],
+)
 def test_header_value_errors_name_the_key_line(tmp_path, old, new, key_line):
     line, _, _ = map_error(tmp_path, BASE.replace(old, new))
     assert line == key_line

@@ -1,23 +1,31 @@
 """The nine two-robot grid domains of the paper (Fig. 2 and Fig. 4).
 
-A map file (``coordlearn/data/maps/*.txt``) is a header of ``key: value`` lines, a blank line and a
-drawing on a doubled lattice: cell (r, c) is the character at line 2r+1, column 2c+1 of the
-drawing, and the characters between cells are either open (a space) or a thin wall
-(``|`` between horizontal neighbours, ``-`` between vertical ones).  ``coordlearn/data/maps/README.md``
-documents the format and where each map comes from.
+A map file (``coordlearn/data/maps/*.txt``) is a header of ``key: value`` lines, a blank line
+and a drawing on a doubled lattice: cell (r, c) is the character at line 2r+1, column 2c+1 of
+the drawing, and the characters between cells are either open (a space) or a thin wall
+(``|`` between horizontal neighbours, ``-`` between vertical ones).
+``coordlearn/data/maps/README.md`` documents the format and where each map comes from.
 
 A :class:`Domain` is the static part of the Dec-MDP of Section III-A: the free cells
 (each robot's local state space S_i), the deterministic move table for the four actions, the
 two start cells and the two goal cells.  Like Gymnasium's toy-text environments, the
 dynamics are a transition table: ``moves[s, a]`` is the cell reached from cell ``s`` by
 action ``a`` (``s`` itself when a wall is in the way).
+
+The loader takes any file a user may point it at: it reads only regular files of at most
+:data:`MAX_MAP_BYTES`, decodes them strictly as UTF-8 (one leading byte-order mark is
+dropped), and reports every problem as one :class:`MapError` starting ``file:line:col:``.
+Loading costs time linear in the file; the all-pairs :attr:`Domain.distances` is built only
+when first asked for, and only up to :data:`MAX_DISTANCE_CELLS` cells.
 """
 
 from __future__ import annotations
 
-from collections import deque
-from dataclasses import dataclass, field
-from functools import lru_cache
+import os
+import re
+import stat
+from dataclasses import dataclass, field, replace
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +43,25 @@ SMALL_DOMAINS: tuple[str, ...] = ("HG", "TTG", "TR")
 LARGE_DOMAINS: tuple[str, ...] = ("ISR", "MIT", "PTG", "CIT", "SUNY", "CMU")
 
 REQUIRED_KEYS = ("name", "title", "figure", "cells", "goals", "source", "confidence")
+#: Characters allowed at a cell position of the drawing.
 CELL_CHARS = set("#.12abG")
+#: Characters allowed everywhere else: between cells, at corners and in the frame.
+WALL_CHARS = frozenset(" |-+#")
+
+#: Largest map file the loader reads (the nine maps are under 2 KB).  A bigger file is
+#: refused before it is read.
+MAX_MAP_BYTES = 1 << 20
+#: Largest drawing, in characters once short lines are padded to the longest.  A file under
+#: :data:`MAX_MAP_BYTES` can still describe a huge padded rectangle (one long line among many
+#: short ones); this bounds the memory of the character grid.
+MAX_DRAWING_CHARS = MAX_MAP_BYTES
+#: Most free cells for which :attr:`Domain.distances` builds the all-pairs matrix: the int64
+#: matrix then takes at most 800 MB.  The paper's largest map (CMU) has 133 cells.
+MAX_DISTANCE_CELLS = 10_000
+
+_LONE_CR = re.compile(r"\r(?!\n)")
+# (source, cell) pairs handled per block of the all-pairs BFS: bounds its scratch memory.
+_BFS_BLOCK_PAIRS = 1 << 22
 
 
 class MapError(ValueError):
@@ -57,6 +83,8 @@ class Domain:
         starts: the start cells of robot 1 and robot 2.
         goals: the goal cells of robot 1 and robot 2 (equal in TTG).
         header: the map file's header (title, figure, source, confidence, notes).
+        path: the map file, if the domain was read from one.
+        key_lines: the 1-based file line of each header key, for error messages.
     """
 
     name: str
@@ -69,16 +97,31 @@ class Domain:
     goals: tuple[int, int]
     header: dict[str, str] = field(default_factory=dict)
     path: Path | None = None
+    key_lines: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_cells(self) -> int:
         """N, the number of free cells (|S_i| in the paper's counts)."""
         return int(self.coords.shape[0])
 
-    @property
+    @cached_property
     def distances(self) -> np.ndarray:
-        """``(N, N)`` shortest-path distances in moves between cells (-1 if unreachable)."""
-        return _distances(self)
+        """``(N, N)`` shortest-path distances in moves between cells (-1 if unreachable).
+
+        Read-only int64, built on first use (a breadth-first search from every cell) and kept
+        on this object by ``functools.cached_property``, which a frozen dataclass without
+        slots allows; every field stays frozen.
+
+        Raises:
+            ValueError: above :data:`MAX_DISTANCE_CELLS` free cells, naming the memory the
+                matrix would need; :meth:`distances_from` works on maps of any size.
+        """
+        return _all_pairs_distances(self.moves, f"{self.name} ({self.path or 'no file'})")
+
+    def distances_from(self, source: int) -> np.ndarray:
+        """``(N,)`` int64 shortest-path distances in moves from cell ``source`` (-1 if
+        unreachable): one breadth-first search, no all-pairs matrix."""
+        return np.array(_bfs(self.moves.tolist(), int(source)), dtype=np.int64)
 
     def cell(self, row: int, col: int) -> int:
         """The index of the free cell at (row, col)."""
@@ -86,13 +129,21 @@ class Domain:
             raise ValueError(f"{self.name}: ({row}, {col}) is not a free cell")
         return int(self.cell_index[row, col])
 
-    def with_starts(self, starts: tuple[int, int], goals: tuple[int, int] | None = None) -> "Domain":
-        """A copy with other robot cells; in ``swap`` maps the goals follow the starts."""
+    def with_starts(self, starts: tuple[int, int], goals: tuple[int, int] | None = None) -> Domain:
+        """A copy with other robot cells; in ``swap`` maps the goals follow the starts.
+
+        The copy shares the (unchanged) cell arrays and move table and has its own header and
+        key-line dictionaries; its :attr:`distances` are computed again if asked for.
+        """
         if goals is None:
             goals = (starts[1], starts[0]) if self.header.get("goals") == "swap" else self.goals
-        return Domain(self.name, self.height, self.width, self.coords, self.cell_index,
-                      self.moves, (int(starts[0]), int(starts[1])),
-                      (int(goals[0]), int(goals[1])), dict(self.header), self.path)
+        return replace(
+            self,
+            starts=(int(starts[0]), int(starts[1])),
+            goals=(int(goals[0]), int(goals[1])),
+            header=dict(self.header),
+            key_lines=dict(self.key_lines),
+        )
 
     def render(self, marks: dict[int, str] | None = None) -> str:
         """The map as text, one character per cell (``#`` blocked), starts and goals marked."""
@@ -123,18 +174,24 @@ class Domain:
 
     def describe(self) -> str:
         """A human-readable summary: the map, its size, robot cells and provenance."""
+
         def rc(s: int) -> str:
             return f"({self.coords[s, 0]}, {self.coords[s, 1]})"
+
+        def shortest(robot: int) -> int:
+            # One search per robot, so that `coordlearn show` works on maps too large for the
+            # all-pairs matrix.
+            return int(self.distances_from(self.starts[robot])[self.goals[robot]])
 
         h = self.header
         parts = [
             f"{self.name}: {h.get('title', '')} ({h.get('figure', '')})",
             f"grid {self.height} x {self.width}, {self.n_cells} free cells, "
-            f"{self.n_cells ** 2} joint states",
+            f"{self.n_cells**2} joint states",
             f"robot 1: start {rc(self.starts[0])} goal {rc(self.goals[0])}, "
-            f"shortest path {self.distances[self.starts[0], self.goals[0]]}",
+            f"shortest path {shortest(0)}",
             f"robot 2: start {rc(self.starts[1])} goal {rc(self.goals[1])}, "
-            f"shortest path {self.distances[self.starts[1], self.goals[1]]}",
+            f"shortest path {shortest(1)}",
             "",
             self.render(),
             "",
@@ -146,8 +203,22 @@ class Domain:
         return "\n".join(parts)
 
 
+def _shown(text: str, limit: int = 60) -> str:
+    """``repr`` of a piece of the file, cut short: an error message stays one readable line."""
+    return repr(text) if len(text) <= limit else f"{text[:limit]!r}... ({len(text)} characters)"
+
+
+def _line_col(text: str, pos: int) -> tuple[int, int]:
+    """1-based line and column of character ``pos`` of ``text`` (lines end at ``\\n``)."""
+    return text.count("\n", 0, pos) + 1, pos - text.rfind("\n", 0, pos)
+
+
 def parse_map(text: str, path: str | Path = "<map>") -> Domain:
     """Parse and validate a map file's text (see the module docstring for the format).
+
+    Lines end at ``\\n`` (a ``\\r`` before it is dropped); one leading byte-order mark is
+    dropped; trailing spaces and tabs at the end of a drawing line are ignored, and a line
+    shorter than the longest reads as if padded with spaces.  Columns count characters from 1.
 
     Raises:
         MapError: naming ``path``, the 1-based line and column, and the problem.
@@ -157,79 +228,144 @@ def parse_map(text: str, path: str | Path = "<map>") -> Domain:
     def fail(line: int, col: int, msg: str) -> MapError:
         return MapError(f"{where}:{line}:{col}: {msg}")
 
-    lines = text.splitlines()
+    if text.startswith("\ufeff"):
+        text = text[1:]  # one byte-order mark, as some editors write; columns count after it
+    # A NUL means binary (or UTF-16) data; a second byte-order mark or carriage returns
+    # without line feeds would otherwise end in a puzzling "header lacks the key ...".
+    lone_cr = _LONE_CR.search(text)
+    found = [
+        (pos, msg)
+        for pos, msg in (
+            (text.find("\x00"), "not UTF-8 text (byte 0x00, a NUL)"),
+            (
+                text.find("\ufeff"),
+                "a byte-order mark (U+FEFF) inside the text; only one, at the start, is allowed",
+            ),
+            (
+                lone_cr.start() if lone_cr else -1,
+                "a carriage return without a line feed; lines must end in '\\n' or '\\r\\n'",
+            ),
+        )
+        if pos >= 0
+    ]
+    if found:
+        pos, msg = min(found)
+        raise fail(*_line_col(text, pos), msg)
+
+    # Split at "\n" only (not str.splitlines, which also breaks at \f, \x1c, \u2028, ...), so
+    # that line numbers are those of editors and of the byte-level checks in load_map.
+    lines = text.split("\n")
+    if text.endswith("\n"):
+        lines.pop()
+    lines = [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
     header: dict[str, str] = {}
-    key_line: dict[str, int] = {}  # 1-based line of each header key, for error messages
+    key_lines: dict[str, int] = {}  # 1-based line of each header key, for error messages
     i = 0
     while i < len(lines) and lines[i].strip():
         key, sep, value = lines[i].partition(":")
         if not sep or not key.strip() or " " in key.strip():
-            raise fail(i + 1, 1, f"header line is not 'key: value': {lines[i]!r}")
+            raise fail(i + 1, 1, f"header line is not 'key: value': {_shown(lines[i])}")
         header[key.strip()] = value.strip()
-        key_line[key.strip()] = i + 1
+        key_lines[key.strip()] = i + 1
         i += 1
     for key in REQUIRED_KEYS:
         if key not in header:
             raise fail(max(i, 1), 1, f"header lacks the key '{key}'")
     if header["goals"] not in ("marked", "swap"):
-        raise fail(key_line["goals"], 1, f"goals must be 'marked' or 'swap', not {header['goals']!r}")
+        raise fail(
+            key_lines["goals"],
+            1,
+            f"goals must be 'marked' or 'swap', not {_shown(header['goals'])}",
+        )
     try:
         declared = int(header["cells"])
     except ValueError:
-        raise fail(key_line["cells"], 1, f"cells must be a whole number, not {header['cells']!r}") from None
+        raise fail(
+            key_lines["cells"], 1, f"cells must be a whole number, not {_shown(header['cells'])}"
+        ) from None
     first = i + 1  # 0-based index of the drawing's first line
-    drawing = [ln.rstrip("\n") for ln in lines[first:]]
+    # Trailing blanks are invisible in an editor: ignore them rather than let them widen the
+    # drawing (which shifted every later column and misreported the culprit).
+    drawing = [ln.rstrip(" \t") for ln in lines[first:]]
     while drawing and not drawing[-1].strip():
         drawing.pop()
     if len(drawing) < 3:
-        raise fail(first + 1, 1, "the drawing is missing or shorter than one cell")
+        raise fail(
+            min(first + 1, max(len(lines), 1)), 1, "the drawing is missing or shorter than one cell"
+        )
     if len(drawing) % 2 == 0:
         raise fail(first + len(drawing), 1, "the drawing needs an odd number of lines (2H+1)")
     width_chars = max(len(ln) for ln in drawing)
+    widest = next(k for k, ln in enumerate(drawing) if len(ln) == width_chars)
     if width_chars % 2 == 0 or width_chars < 3:
-        raise fail(first + 1, width_chars, "drawing lines need an odd length (2W+1)")
-    grid = [ln.ljust(width_chars) for ln in drawing]
-    H, W = (len(grid) - 1) // 2, (width_chars - 1) // 2
+        raise fail(
+            first + widest + 1,
+            max(width_chars, 1),
+            f"drawing lines need an odd length (2W+1); this one has {width_chars} characters",
+        )
+    n_rows = len(drawing)
+    if n_rows * width_chars > MAX_DRAWING_CHARS:
+        raise fail(
+            first + widest + 1,
+            1,
+            f"the drawing is {n_rows} lines of up to {width_chars} characters "
+            f"({n_rows * width_chars} once padded), above the limit of "
+            f"{MAX_DRAWING_CHARS}",
+        )
+    H, W = (n_rows - 1) // 2, (width_chars - 1) // 2
 
-    cell_index = -np.ones((H, W), dtype=np.int64)
-    coords: list[tuple[int, int]] = []
-    marks: dict[str, list[int]] = {ch: [] for ch in "12abG"}
-    for r in range(H):
-        for c in range(W):
-            ch = grid[2 * r + 1][2 * c + 1]
-            if ch not in CELL_CHARS:
-                raise fail(first + 2 * r + 2, 2 * c + 2, f"unknown cell character {ch!r}")
-            if ch != "#":
-                cell_index[r, c] = len(coords)
-                coords.append((r, c))
-                if ch in marks:
-                    marks[ch].append(len(coords) - 1)
+    # The drawing as an (n_rows, width_chars) array of code points: every check and the move
+    # table below are array operations, so a large map parses in time linear in its size.
+    padded = "".join(ln.ljust(width_chars) for ln in drawing)
+    grid = np.frombuffer(padded.encode("utf-32-le", "surrogatepass"), dtype="<u4").reshape(
+        n_rows, width_chars
+    )
+    cells = grid[1::2, 1::2]
+    ok = np.isin(grid, [ord(ch) for ch in WALL_CHARS])
+    ok[1::2, 1::2] = np.isin(cells, [ord(ch) for ch in CELL_CHARS])
+    if not ok.all():
+        y, x = divmod(int(np.flatnonzero(~ok)[0]), width_chars)  # the first in file order
+        ch, line = chr(grid[y, x]), first + y + 1
+        if y % 2 == 0 or x % 2 == 0:
+            raise fail(
+                line,
+                x + 1,
+                f"unknown wall character {ch!r}: only ' ', '|', '-', '+' "
+                "or '#' may stand between cells and in the frame",
+            )
+        if x >= len(drawing[y]):
+            raise fail(
+                line,
+                len(drawing[y]) + 1,
+                f"the line ends before cell ({y // 2}, {x // 2}), which belongs at column {x + 1}",
+            )
+        raise fail(line, x + 1, f"unknown cell character {ch!r}")
+
+    free = cells != ord("#")
+    n = int(free.sum())
+    cell_index = np.full((H, W), -1, dtype=np.int64)
+    cell_index[free] = np.arange(n, dtype=np.int64)
+    coords = np.ascontiguousarray(np.argwhere(free), dtype=np.int64).reshape(n, 2)  # row-major
+    marks = {ch: [int(s) for s in cell_index[cells == ord(ch)]] for ch in "12abG"}
 
     def loc(s: int) -> tuple[int, int]:
         r, c = coords[s]
-        return first + 2 * r + 2, 2 * c + 2
+        return first + 2 * int(r) + 2, 2 * int(c) + 2
 
-    n = len(coords)
     if n != declared:
-        raise fail(key_line["cells"], 1, f"header declares {declared} cells but the drawing has {n} free cells")
+        raise fail(
+            key_lines["cells"],
+            1,
+            f"header declares {declared} cells but the drawing has {n} free cells",
+        )
     for robot in "12":
         if len(marks[robot]) != 1:
-            raise fail(first + 1, 1, f"robot {robot} needs exactly one start cell, found {len(marks[robot])}")
+            raise fail(
+                first + 1,
+                1,
+                f"robot {robot} needs exactly one start cell, found {len(marks[robot])}",
+            )
     starts = (marks["1"][0], marks["2"][0])
-
-    moves = np.empty((n, len(ACTIONS)), dtype=np.int64)
-    for s, (r, c) in enumerate(coords):
-        for a, (dr, dc) in enumerate(OFFSETS):
-            rr, cc = r + dr, c + dc
-            target = s
-            if 0 <= rr < H and 0 <= cc < W and cell_index[rr, cc] >= 0:
-                between = grid[2 * r + 1 + dr][2 * c + 1 + dc]
-                if between == " ":
-                    target = int(cell_index[rr, cc])
-                elif between not in "|-+#":
-                    raise fail(first + 2 * r + 2 + dr, 2 * c + 2 + dc,
-                               f"unknown wall character {between!r}")
-            moves[s, a] = target
 
     if header["goals"] == "marked":
         if marks["G"]:
@@ -239,7 +375,11 @@ def parse_map(text: str, path: str | Path = "<map>") -> Domain:
         else:
             for g in "ab":
                 if len(marks[g]) != 1:
-                    raise fail(first + 1, 1, f"goal '{g}' must be marked exactly once, found {len(marks[g])}")
+                    raise fail(
+                        first + 1,
+                        1,
+                        f"goal '{g}' must be marked exactly once, found {len(marks[g])}",
+                    )
             goals = (marks["a"][0], marks["b"][0])
     else:
         if marks["a"] or marks["b"] or marks["G"]:
@@ -247,59 +387,209 @@ def parse_map(text: str, path: str | Path = "<map>") -> Domain:
             raise fail(*loc(s), "goals: swap maps must not mark goals")
         goals = (starts[1], starts[0])
 
-    domain = Domain(header["name"], H, W, np.array(coords, dtype=np.int64).reshape(n, 2),
-                    cell_index, moves, starts, goals, header, Path(path))
-    object.__setattr__(domain, "_key_line", key_line)
-    dist = domain.distances
-    for robot in (0, 1):
-        if dist[starts[robot], goals[robot]] < 0:
-            raise fail(*loc(goals[robot]), f"the goal of robot {robot + 1} cannot be reached from its start")
-    return domain
+    # Move table: the neighbour in each direction if it is a free cell and the character
+    # between the two is a space (any other wall character is a wall).
+    rows, cols = coords[:, 0], coords[:, 1]
+    moves = np.empty((n, len(ACTIONS)), dtype=np.int64)
+    stay = np.arange(n, dtype=np.int64)
+    for a, (dr, dc) in enumerate(OFFSETS):
+        rr, cc = rows + dr, cols + dc
+        inside = (rr >= 0) & (rr < H) & (cc >= 0) & (cc < W)
+        neighbour = np.where(inside, cell_index[rr.clip(0, H - 1), cc.clip(0, W - 1)], -1)
+        between = grid[2 * rows + 1 + dr, 2 * cols + 1 + dc]  # inside the frame: never out
+        moves[:, a] = np.where((neighbour >= 0) & (between == ord(" ")), neighbour, stay)
+
+    # Validation needs one search per robot, not the all-pairs matrix.
+    move_lists = moves.tolist()
+    for i in (0, 1):
+        if _bfs(move_lists, starts[i])[goals[i]] < 0:
+            raise fail(
+                *loc(goals[i]), f"the goal of robot {i + 1} cannot be reached from its start"
+            )
+    return Domain(
+        header["name"],
+        H,
+        W,
+        coords,
+        cell_index,
+        moves,
+        starts,
+        goals,
+        header,
+        Path(path),
+        key_lines,
+    )
 
 
-@lru_cache(maxsize=None)
-def _load_cached(path: str, mtime: float) -> Domain:
-    return parse_map(Path(path).read_text(encoding="utf-8"), path)
+def _bfs(moves: list[list[int]], source: int) -> list[int]:
+    """Distances in moves from ``source`` over a move table given as lists (-1: unreachable).
+
+    Plain lists: one pass over the cells and their moves, without numpy's per-element cost.
+    """
+    dist = [-1] * len(moves)
+    dist[source] = 0
+    frontier, level = [source], 0
+    while frontier:
+        level += 1
+        reached = []
+        for s in frontier:
+            for t in moves[s]:
+                if dist[t] < 0:
+                    dist[t] = level
+                    reached.append(t)
+        frontier = reached
+    return dist
+
+
+def _all_pairs_distances(moves: np.ndarray, what: str) -> np.ndarray:
+    """The ``(N, N)`` read-only int64 distance matrix of a move table, by BFS from every cell.
+
+    The searches of a block of sources advance together, one level per step, over a flat
+    array of (source, cell) pairs: every pair enters a frontier once, so the work is
+    N x (N + edges) array operations, and the number of Python steps is the number of levels.
+    """
+    n = int(moves.shape[0])
+    if n > MAX_DISTANCE_CELLS:
+        raise ValueError(
+            f"{what}: {n} free cells; the all-pairs distance matrix would need "
+            f"{n * n * 8 / 2**20:.0f} MiB ({n} x {n} int64), above the limit of "
+            f"MAX_DISTANCE_CELLS = {MAX_DISTANCE_CELLS} cells; use distances_from(cell)"
+        )
+    dist = np.full((n, n), -1, dtype=np.int64)
+    flat = dist.reshape(-1)  # a view: pair (source, cell) is flat[source * n + cell]
+    block = max(1, min(n, _BFS_BLOCK_PAIRS // max(n, 1)))
+    for lo in range(0, n, block):
+        sources = np.arange(lo, min(lo + block, n), dtype=np.int64)
+        front = sources * n + sources
+        flat[front] = 0
+        level = 0
+        while front.size:
+            level += 1
+            base = front - front % n  # source * n of each pair
+            reached = (base[:, None] + moves[front % n]).ravel()
+            reached = reached[flat[reached] < 0]
+            # Several frontier cells can reach the same cell: keep one copy of each pair.
+            # Each candidate writes its own tag (distinct, below -1); whichever write lands
+            # last, exactly one copy of each pair then reads back its own tag.
+            tags = -2 - np.arange(reached.size, dtype=np.int64)
+            flat[reached] = tags
+            front = reached[flat[reached] == tags]
+            flat[front] = level
+    dist.setflags(write=False)
+    return dist
+
+
+def _not_regular(mode: int) -> str | None:
+    """What a file that is not a regular file is (None for a regular file)."""
+    if stat.S_ISREG(mode):
+        return None
+    for test, kind in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return kind
+    return "a special file"
+
+
+def _check_file(p: Path, info: os.stat_result) -> None:
+    """Refuse what is not a regular file or is over :data:`MAX_MAP_BYTES`, before reading."""
+    kind = _not_regular(info.st_mode)
+    if kind is not None:
+        raise MapError(f"{p}:1:1: not a regular file ({kind}); a map is a text file")
+    if info.st_size > MAX_MAP_BYTES:
+        raise MapError(
+            f"{p}:1:1: the file is {info.st_size} bytes, above the limit of "
+            f"{MAX_MAP_BYTES} bytes for a map (MAX_MAP_BYTES)"
+        )
+
+
+def _stat(p: Path) -> os.stat_result:
+    try:
+        info = os.stat(p)
+    except OSError as exc:
+        raise MapError(f"{p}:1:1: cannot read the map file ({exc.strerror or exc})") from None
+    _check_file(p, info)
+    return info
+
+
+def _read_bytes(p: Path) -> bytes:
+    """The bytes of map file ``p``, refusing special and oversized files without blocking."""
+    _stat(p)  # a FIFO is refused here, before open() could wait for a writer
+    # O_NONBLOCK: should the path turn into a FIFO between stat and open, open still returns.
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    try:
+        fd = os.open(p, flags)
+    except OSError as exc:
+        raise MapError(f"{p}:1:1: cannot read the map file ({exc.strerror or exc})") from None
+    with os.fdopen(fd, "rb") as f:
+        _check_file(p, os.fstat(f.fileno()))  # what was opened, not what was stat'ed
+        data = f.read(MAX_MAP_BYTES + 1)  # the file may have grown since
+    if len(data) > MAX_MAP_BYTES:
+        raise MapError(
+            f"{p}:1:1: the file is more than {MAX_MAP_BYTES} bytes, the limit for a "
+            "map (MAX_MAP_BYTES)"
+        )
+    return data
+
+
+def _decode(data: bytes, where: str) -> str:
+    """Strict UTF-8 text of ``data`` (a leading byte-order mark stays, for parse_map to drop).
+
+    Raises:
+        MapError: at the line and column of the first byte that is not UTF-8 text or is NUL;
+            columns count characters, from the first one after a leading byte-order mark.
+    """
+    try:
+        text, bad = data.decode("utf-8"), -1
+    except UnicodeDecodeError as exc:
+        text, bad = "", exc.start
+    nul = data.find(b"\x00", 0, bad if bad >= 0 else len(data))
+    pos = nul if nul >= 0 else bad
+    if pos < 0:
+        return text
+    # Everything before the first bad byte is valid UTF-8: decode it to count characters.
+    prefix = data[:pos].decode("utf-8").removeprefix("\ufeff")
+    line, col = _line_col(prefix, len(prefix))
+    if nul >= 0:
+        raise MapError(f"{where}:{line}:{col}: not UTF-8 text (byte 0x00, a NUL)")
+    hint = ""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        hint = "; the file looks like UTF-16: save it as UTF-8"
+    raise MapError(f"{where}:{line}:{col}: not UTF-8 text (byte 0x{data[pos]:02x}){hint}")
+
+
+@lru_cache(maxsize=64)
+def _load_cached(path: str, mtime_ns: int, size: int) -> Domain:
+    # Keyed on modification time and size, so that an edited map file is read again.
+    return parse_map(_decode(_read_bytes(Path(path)), path), path)
 
 
 def load_map(path: str | Path) -> Domain:
-    """Load and validate one map file."""
+    """Load and validate one map file.
+
+    Raises:
+        MapError: ``file:line:col: problem`` for a missing, special (FIFO, directory, ...),
+            oversized (over :data:`MAX_MAP_BYTES`), non-UTF-8 or malformed file.
+    """
     p = Path(path)
-    try:
-        return _load_cached(str(p), p.stat().st_mtime)
-    except OSError as exc:
-        raise MapError(f"{p}: cannot read the map file ({exc.strerror})") from None
+    info = _stat(p)
+    return _load_cached(str(p), info.st_mtime_ns, info.st_size)
 
 
 def load_domain(name: str) -> Domain:
-    """Load a domain by the paper's name (case-insensitive): HG, TTG, TR, ISR, MIT, PTG, CIT, SUNY, CMU."""
+    """Load a domain by the paper's name (case-insensitive): HG, TTG, TR, ISR, MIT, PTG, CIT,
+    SUNY, CMU."""
     key = name.strip().upper()
     if key not in DOMAIN_NAMES:
         raise KeyError(f"unknown domain {name!r}; choose from {', '.join(DOMAIN_NAMES)}")
     domain = load_map(maps_dir() / f"{key.lower()}.txt")
     if domain.name != key:
-        line = domain.__dict__.get("_key_line", {}).get("name", 1)
-        raise MapError(f"{domain.path}:{line}:1: the header names {domain.name!r}, expected {key!r}")
+        line = domain.key_lines.get("name", 1)
+        raise MapError(
+            f"{domain.path}:{line}:1: the header names {_shown(domain.name)}, expected {key!r}"
+        )
     return domain
-
-
-def _distances(domain: Domain) -> np.ndarray:
-    # Breadth-first search from every cell over the move table: the grid is tiny, so the
-    # all-pairs matrix is cheap and is cached on the (frozen) domain object.
-    cached = domain.__dict__.get("_dist")
-    if cached is not None:
-        return cached
-    n = domain.n_cells
-    dist = -np.ones((n, n), dtype=np.int64)
-    for src in range(n):
-        dist[src, src] = 0
-        queue = deque([src])
-        while queue:
-            s = queue.popleft()
-            for t in domain.moves[s]:
-                if dist[src, t] < 0:
-                    dist[src, t] = dist[src, s] + 1
-                    queue.append(int(t))
-    dist.setflags(write=False)
-    object.__setattr__(domain, "_dist", dist)
-    return dist
