@@ -10,4 +10,6 @@ chapters:
   - file: book/06_small_domains
   - file: book/07_large_domains
   - file: book/08_report
+  - file: book/09_environments
+  - file: book/notes
   - file: book/references
