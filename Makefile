@@ -4,12 +4,12 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 JOBS   ?= 2
 
-.PHONY: book test reproduce notebooks lab clean
+.PHONY: book test lint reproduce notebooks lab clean
 
 $(BIN)/.installed: pyproject.toml requirements.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -r requirements.txt -e .
+	$(BIN)/pip install -q -r requirements.txt -e ".[test,book,envs,lint]"
 	touch $@
 
 # Tables II and III under both readings at the paper's full protocol (25 runs x 10,000
@@ -31,6 +31,12 @@ notebooks: $(BIN)/.installed
 # JupyterLab with the chapters (open them with "Open With > Jupytext Notebook").
 lab: $(BIN)/.installed
 	$(BIN)/jupyter lab book
+
+# Lint (ruff), formatting (ruff format) and types (mypy on src/): what .ci/run checks first.
+lint: $(BIN)/.installed
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 # Unit tests, the committed notebooks re-executed and compared (nbval), the pairing check.
 test: $(BIN)/.installed

@@ -293,6 +293,7 @@ def dead_end_pairs(
         for b in ends[i + 1 :]
     ]
     pairs.sort()
+
     def rc(s: int) -> tuple[int, int]:
         return int(dom.coords[s, 0]), int(dom.coords[s, 1])
 
