@@ -70,7 +70,7 @@ def test_run_writes_the_five_files(tmp_path, capsys):
         (["run", "--domain", "HG", "--approach", "IL", "--runs", "1"], "runs must be at least 2"),
         (
             ["run", "--domain", "HG", "--approach", "IL", "--episodes", "2000"],
-            "must be above the averaging window",
+            "--window must lie in [1, --episodes), got 2000 with --episodes 2000",
         ),
         (["run", "--domain", "HG", "--approach", "IL", "--alpha", "0"], "alpha must lie in (0, 1]"),
         (
@@ -113,7 +113,7 @@ def test_unwritable_output_folder(tmp_path):
         str(blocker / "sub"),
     )
     assert res.returncode == 2
-    assert res.stderr.strip().startswith("coordlearn: error: cannot write to the output folder")
+    assert res.stderr.strip().startswith(f"coordlearn: error: cannot write to {blocker / 'sub'}")
     assert len(res.stderr.strip().splitlines()) == 1
 
 

@@ -7,14 +7,18 @@
                          [--jobs N] --out DIR
     coordlearn identify [--jobs N] [--out data/identification]
 
-Bad input ends with one line on stderr (``coordlearn: error: ...``) and exit status 2.
+Bad input ends with one line on stderr (``coordlearn: error: ...``) and exit status 2, before
+any work starts; Ctrl-C ends with status 130 within about a second and leaves the output
+folder as it was.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import NoReturn
 
 from tqdm import tqdm
@@ -35,16 +39,65 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _names(values: Sequence[str] | None, known: Sequence[str], kind: str) -> list[str]:
-    if not values:
+    """The names given (comma- or space-separated, any case), each once; all when none."""
+    if values is None:
         return list(known)
-    out = []
+    out: list[str] = []
     for v in values:
         for name in v.split(","):
             key = name.strip().upper()
+            if not key:
+                continue
             if key not in known:
                 raise UsageError(f"unknown {kind} {name.strip()!r}; choose from {', '.join(known)}")
+            if key in out:  # counted once: a name given twice must not count its runs twice
+                note(f"{kind} {key} given more than once; it runs once")
+                continue
             out.append(key)
+    if not out:
+        raise UsageError(f"no {kind} named; choose from {', '.join(known)}")
     return out
+
+
+def note(text: str) -> None:
+    print(f"coordlearn: note: {text}", file=sys.stderr)
+
+
+def _reading_name(value: str) -> str:
+    key = value.strip().lower()
+    if key not in READINGS:
+        raise argparse.ArgumentTypeError(
+            f"unknown reading {value!r}; choose from {', '.join(READINGS)}"
+        )
+    return key
+
+
+def check_counts(args: argparse.Namespace) -> None:
+    """The protocol's whole numbers, each named when it is wrong (before any work)."""
+    for flag, value, low in (
+        ("--runs", args.runs, 2),
+        ("--episodes", args.episodes, 2),
+        ("--jobs", args.jobs, 1),
+        ("--seed", args.seed, 0),
+    ):
+        if value < low:
+            raise UsageError(f"{flag} must be at least {low}, got {value}")
+    window = getattr(args, "window", None)
+    if window is not None and not 1 <= window < args.episodes:
+        raise UsageError(
+            f"--window must lie in [1, --episodes), got {window} with --episodes {args.episodes}"
+        )
+    curve_bin = getattr(args, "curve_bin", None)
+    if curve_bin is not None and (curve_bin < 1 or args.episodes % curve_bin):
+        raise UsageError(f"--curve-bin must divide --episodes ({args.episodes}), got {curve_bin}")
+    alpha = getattr(args, "alpha", None)
+    if alpha is not None and not 0.0 < alpha <= 1.0:
+        raise UsageError(f"--alpha must lie in (0, 1], got {alpha}")
+
+
+def _gib(n: float) -> str:
+    gib = n / 2**30
+    return f"{gib:,.1f} GiB" if gib < 1e6 else f"{gib:.1e} GiB"
 
 
 def _params(args: argparse.Namespace) -> Parameters:
@@ -70,8 +123,8 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--reading",
         default="identified",
-        choices=sorted(READINGS),
-        help="which reading of the open semantics (default identified)",
+        type=_reading_name,
+        help=f"which reading of the open semantics: {', '.join(READINGS)} (default identified)",
     )
     p.add_argument(
         "--curve-bin",
@@ -86,8 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="coordlearn", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     show = sub.add_parser("show", help="print a domain's map, size, robot cells and provenance")
-    show.add_argument("domain")
-    show.add_argument("--reading", default="identified", choices=sorted(READINGS))
+    show.add_argument("domain", nargs="+", help="one or more domains (HG, TTG, ...; or HG,TR)")
+    show.add_argument("--reading", default="identified", type=_reading_name)
 
     run = sub.add_parser("run", help="run one domain and approach at the paper's protocol")
     run.add_argument("--domain", required=True)
@@ -95,9 +148,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_protocol(run)
 
     rep = sub.add_parser("reproduce", help="run every domain x approach cell (Tables II and III)")
-    rep.add_argument("--domains", nargs="*", help=f"default: all of {' '.join(DOMAIN_NAMES)}")
+    rep.add_argument("--domains", nargs="+", help=f"default: all of {' '.join(DOMAIN_NAMES)}")
     rep.add_argument(
-        "--approaches", nargs="*", help=f"default: all of {' '.join(approach_names())}"
+        "--approaches", nargs="+", help=f"default: all of {' '.join(approach_names())}"
     )
     rep.add_argument(
         "--trajectory-domains",
@@ -123,53 +176,88 @@ def _run_cells(
     approaches: list[str],
     trajectory_domains: set[str] | None,
 ) -> int:
-    from coordlearn.experiment.protocol import ExperimentResult, make_tasks, run_tasks, summarise
-    from coordlearn.experiment.readings import get_reading
-    from coordlearn.experiment.reporting import check_writable, write_results
-
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
-    params = _params(args)
-    if args.curve_bin < 1 or params.episodes % args.curve_bin:
-        raise UsageError(
-            f"--curve-bin must divide --episodes ({params.episodes}), got {args.curve_bin}"
-        )
-    out = check_writable(args.out)
-    reading = get_reading(args.reading)
-    tasks = make_tasks(domains, approaches, reading, params, args.seed, curve_bin=args.curve_bin)
-    print(
-        f"coordlearn: {len(domains)} domain(s) x {len(approaches)} approach(es) x "
-        f"{params.runs} runs x {params.episodes} episodes, {reading.name} reading, "
-        f"{args.jobs} job(s); writing to {out}",
-        file=sys.stderr,
+    from coordlearn.experiment.output import ResultFolder
+    from coordlearn.experiment.protocol import (
+        ExperimentResult,
+        available_memory,
+        make_tasks,
+        memory_needed,
+        run_tasks,
+        summarise,
     )
-    with tqdm(total=len(tasks), unit="run", file=sys.stderr, dynamic_ncols=True) as bar:
+    from coordlearn.experiment.readings import get_reading
+    from coordlearn.experiment.reporting import write_results
 
-        def tick(r):
-            bar.set_postfix_str(f"{r.domain} {r.approach}", refresh=False)
-            bar.update()
+    check_counts(args)
+    params = _params(args)
+    reading = get_reading(args.reading)
+    folder = ResultFolder(args.out)
+    cells = len(domains) * len(approaches)
+    # the memory, from the sizes alone, before anything is allocated
+    tasks_count = cells * params.runs
+    workers = min(args.jobs, tasks_count)
+    per_run, kept_per_run = memory_needed(
+        [(d, a) for d in domains for a in approaches],
+        params,
+        reading.dynamics.step_cap,
+        curve_bin=args.curve_bin,
+    )
+    running, kept = per_run * workers, kept_per_run * params.runs
+    if running + kept > available_memory():
+        raise UsageError(
+            f"{cells} cell(s) x {params.runs} runs x {params.episodes} episodes need about "
+            f"{_gib(running + kept)} ({_gib(running)} for the runs in progress, {_gib(kept)} "
+            f"kept for the result files), more than the {_gib(available_memory())} available"
+        )
+    cores = os.cpu_count() or 1
+    if args.jobs > cores or args.jobs > tasks_count:
+        note(
+            f"--jobs {args.jobs}: running {workers} worker process(es) for {tasks_count} "
+            f"run(s) on {cores} core(s)"
+        )
+    with folder:
+        tasks = make_tasks(
+            domains, approaches, reading, params, args.seed, curve_bin=args.curve_bin
+        )
+        print(
+            f"coordlearn: {len(domains)} domain(s) x {len(approaches)} approach(es) x "
+            f"{params.runs} runs x {params.episodes} episodes, {reading.name} reading, "
+            f"{workers} job(s); writing to {folder.target}",
+            file=sys.stderr,
+        )
+        with tqdm(total=len(tasks), unit="run", file=sys.stderr, dynamic_ncols=True) as bar:
 
-        runs = run_tasks(tasks, args.jobs, tick)
-    result = ExperimentResult(runs, summarise(runs), reading, params, args.curve_bin)
-    paths = write_results(result, out, trajectory_domains)
-    for p in paths:
-        print(f"wrote {p}", file=sys.stderr)
+            def tick(r):
+                bar.set_postfix_str(f"{r.domain} {r.approach}", refresh=False)
+                bar.update()
+
+            # in worker processes even with one job, so that Ctrl-C is answered at once
+            runs = run_tasks(tasks, workers, tick, isolate=True)
+        result = ExperimentResult(runs, summarise(runs), reading, params, args.curve_bin)
+        paths = write_results(result, folder, trajectory_domains)
+    for path in paths:
+        print(f"wrote {path}", file=sys.stderr)
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    writes: str | None = None  # the folder a command writes, for the message on Ctrl-C
     try:
         args = parser.parse_args(argv)
         if args.command == "show":
             from coordlearn.experiment.readings import get_reading
 
-            name = _names([args.domain], DOMAIN_NAMES, "domain")[0]
-            print(get_reading(args.reading).domain(name).describe())
+            names = _names(args.domain, DOMAIN_NAMES, "domain")
+            reading = get_reading(args.reading)
+            print("\n\n".join(reading.domain(name).describe() for name in names))
             return 0
+        writes = str(Path(args.out)) if str(args.out).strip() else None
         if args.command == "run":
             domain = _names([args.domain], DOMAIN_NAMES, "domain")
             approach = _names([args.approach], approach_names(), "approach")
+            if len(domain) != 1 or len(approach) != 1:
+                raise UsageError("run takes one domain and one approach; use reproduce for more")
             return _run_cells(args, domain, approach, None)
         if args.command == "reproduce":
             domains = _names(args.domains, DOMAIN_NAMES, "domain")
@@ -182,8 +270,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run_cells(args, domains, approaches, traj)
         if args.command == "identify":
             from coordlearn.experiment.identify import main as identify_main
+            from coordlearn.experiment.output import writer_lock
 
-            return identify_main(args)
+            check_counts(args)
+            with writer_lock(Path(args.out)):  # one study writes a folder at a time
+                return identify_main(args)
     except UsageError as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
@@ -192,7 +283,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"coordlearn: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("coordlearn: interrupted; no result file was written", file=sys.stderr)
+        where = f"; {writes} is as it was" if writes else ""
+        print(f"coordlearn: interrupted{where}", file=sys.stderr)
         return 130
     return 0
 

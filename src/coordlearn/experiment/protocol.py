@@ -10,8 +10,9 @@ whose trajectories are kept (Fig. 6).
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
+import signal
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -149,32 +150,89 @@ def make_tasks(
     ]
 
 
+def _ignore_interrupts() -> None:
+    # Ctrl-C goes to the whole process group: the parent alone answers it (by terminating the
+    # workers), so the workers print no tracebacks of their own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_tasks(
-    tasks: Sequence[Task], jobs: int = 1, progress: Callable[[RunSummary], None] | None = None
+    tasks: Sequence[Task],
+    jobs: int = 1,
+    progress: Callable[[RunSummary], None] | None = None,
+    isolate: bool = False,
 ) -> list[RunSummary]:
-    """Run tasks on ``jobs`` processes; results come back in task order."""
+    """Run tasks on ``jobs`` processes; results come back in task order.
+
+    With one job the runs execute in this process, unless ``isolate``: then (as always with
+    more jobs) they run in worker processes, at most one per task, and Ctrl-C terminates the
+    workers at once, even inside a long compiled loop, instead of waiting for them.
+    """
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
     results: list[RunSummary | None] = [None] * len(tasks)
-    if jobs == 1 or len(tasks) == 1:
+    workers = min(jobs, len(tasks))
+    if workers <= 1 and not isolate:
         for i, t in enumerate(tasks):
             done = results[i] = execute(t)
             if progress:
                 progress(done)
-    else:
-        # Import every approach's module before forking, so that all workers run the code
-        # this process loaded, even if the files change while the work goes on.
-        for t in tasks:
-            t.reading.approach(t.approach)
-        # Longest cells first: JSAL on the large maps dominates the wall time.
-        order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
-            futures = {pool.submit(execute, tasks[i]): i for i in order}
-            for fut in as_completed(futures):
-                done = results[futures[fut]] = fut.result()
-                if progress:
-                    progress(done)
+        return [r for r in results if r is not None]
+    # Import every approach's module before forking, so that all workers run the code this
+    # process loaded, even if the files change while the work goes on.
+    for t in tasks:
+        t.reading.approach(t.approach)
+    # Longest cells first: JSAL on the large maps dominates the wall time.
+    order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
+    pool = mp.get_context("fork").Pool(max(workers, 1), initializer=_ignore_interrupts)
+    try:
+        for i, done in pool.imap_unordered(_execute_indexed, [(i, tasks[i]) for i in order]):
+            results[i] = done
+            if progress:
+                progress(done)
+        pool.close()
+    except BaseException:
+        pool.terminate()  # Ctrl-C, or a failed run: the pending work is cancelled at once
+        raise
+    finally:
+        pool.join()
     return [r for r in results if r is not None]
+
+
+def _execute_indexed(item: tuple[int, Task]) -> tuple[int, RunSummary]:
+    return item[0], execute(item[1])
+
+
+def available_memory() -> float:
+    """Bytes of memory this machine can give now (Linux's MemAvailable, else total RAM)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def memory_needed(
+    cells: Sequence[tuple[str, str]],
+    params: Parameters,
+    step_cap: int,
+    samples: int = 50,
+    curve_bin: int = 10,
+) -> tuple[float, float]:
+    """Bytes one run needs at most while it runs (its tables and log, the largest over the
+    (domain, approach) ``cells``), and the bytes that one run of every cell keeps for the
+    result files; computed from the sizes alone, before anything is allocated."""
+    peak, kept = 0.0, 0.0
+    trajectories = float(min(samples, params.averaged_episodes)) * (step_cap + 1) * 2 * 8
+    for domain, approach in cells:
+        n = load_domain(domain).n_cells
+        log = params.episodes * 49.0 + trajectories  # returns, collided, steps, arrivals, index
+        peak = max(peak, get_spec(approach).memory(n) + log)
+        kept += 2 * 8.0 * params.episodes / curve_bin + trajectories + 16.0 * n
+    return peak, kept
 
 
 def _cost_hint(task: Task) -> float:

@@ -1,4 +1,4 @@
-"""Tidy CSV outputs of an experiment, written atomically, and the paper's reported tables.
+"""Tidy CSV outputs of an experiment, written as one whole set, and the paper's reported tables.
 
 Files (one row per observation, the paper's column names where it has them):
 
@@ -22,21 +22,12 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import load_domain
+from coordlearn.experiment.output import RESULT_FILES, OutputError, ResultFolder
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
 from coordlearn.paths import paper_tables_csv
 
-OUTPUT_FILES = (
-    "summary.csv",
-    "runs.csv",
-    "curves.csv",
-    "independent_degrees.csv",
-    "trajectories.csv",
-    "transitions.csv",
-)
-
-
-class OutputError(OSError):
-    """The output folder cannot be created or written."""
+#: The files of a result folder (:mod:`coordlearn.experiment.output` writes them as one set).
+OUTPUT_FILES = RESULT_FILES
 
 
 def check_writable(folder: str | Path) -> Path:
@@ -53,14 +44,26 @@ def check_writable(folder: str | Path) -> Path:
     return out
 
 
+def _umask_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def csv_text(frame: pd.DataFrame) -> str:
+    """A frame as the project's CSV text (6 significant digits)."""
+    return frame.to_csv(index=False, float_format="%.6g")
+
+
 def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> None:
     """Write to a temporary file beside ``path`` and rename it into place, so that an
     interrupted run never leaves a half-written result file."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, _umask_mode())  # mkstemp makes 0600; a result file is as the umask says
         with os.fdopen(fd, "w", newline="") as fh:
-            frame.to_csv(fh, index=False, float_format="%.6g")
+            fh.write(csv_text(frame))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -226,10 +229,16 @@ def transitions_frame(trajectories: pd.DataFrame) -> pd.DataFrame:
 
 
 def write_results(
-    result: ExperimentResult, folder: str | Path, trajectory_domains: set[str] | None = None
+    result: ExperimentResult,
+    folder: str | Path | ResultFolder,
+    trajectory_domains: set[str] | None = None,
 ) -> list[Path]:
-    """Write the CSV files of :data:`OUTPUT_FILES` into ``folder``; returns their paths."""
-    out = check_writable(folder)
+    """Write the files of :data:`OUTPUT_FILES` as one set and put it in place of ``folder``
+    (a :class:`~coordlearn.experiment.output.ResultFolder` already held, or a path, for
+    which one is taken here); returns the files' final paths."""
+    if not isinstance(folder, ResultFolder):
+        with ResultFolder(folder) as held:
+            return write_results(result, held, trajectory_domains)
     trajectories = trajectories_frame(result, trajectory_domains)
     frames = {
         "summary.csv": summary_frame(result),
@@ -239,11 +248,15 @@ def write_results(
         "trajectories.csv": trajectories,
         "transitions.csv": transitions_frame(trajectories),
     }
-    paths = []
-    for name, frame in frames.items():
-        write_csv_atomic(frame, out / name)
-        paths.append(out / name)
+    paths = [write_file(folder, name, csv_text(frame)) for name, frame in frames.items()]
+    folder.commit()
     return paths
+
+
+def write_file(folder: ResultFolder, name: str, text: str) -> Path:
+    """One file of a result set (a separate function so that fault-injection tests can slow
+    or break the write phase)."""
+    return folder.write_text(name, text)
 
 
 def paper_tables() -> pd.DataFrame:

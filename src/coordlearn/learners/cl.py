@@ -704,6 +704,7 @@ for _variant, _color in ((1, "#ff7f0e"), (2, "#bcbd22")):
         _cl_factory(_variant),
         options="cl",
         default_options=CLOptions(),
+        memory=lambda n: 152.0 * n * n,  # the joint table, its flags and the distances
         order=20 + _variant,
         color=_color,
         in_paper=True,

@@ -408,6 +408,8 @@ register(
     IDL,
     options="idl",
     default_options=IDLOptions(),
+    # Q_c (4 per joint state) and its flags, the vision and diffusion matrices
+    memory=lambda n: 90.0 * n * n,
     order=40,
     color="#2ca02c",
     in_paper=True,

@@ -147,6 +147,8 @@ class JSAL(Approach):
 register(
     "JSAL",
     lambda _: JSAL(),
+    # the joint Q (16 per joint state), its row maxima, and as much again for the traces
+    memory=lambda n: 264.0 * n * n,
     order=50,
     color="#9467bd",
     in_paper=True,

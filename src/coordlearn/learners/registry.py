@@ -21,6 +21,10 @@ def _linear(n_cells: int) -> float:
     return float(n_cells)
 
 
+def _local_tables(n_cells: int) -> float:
+    return 2 * 4 * 8.0 * n_cells * 2  # two robots' Q_i (and as much again for traces)
+
+
 @dataclass(frozen=True)
 class ApproachSpec:
     """What the package knows of one registered approach.
@@ -38,6 +42,8 @@ class ApproachSpec:
         color: its colour in every figure.
         cost: a relative cost of one run from the map's number of free cells, for
             scheduling the longest runs first.
+        memory: the bytes of one run's tables from the map's number of free cells, for
+            refusing a run that cannot fit before anything is allocated.
         in_paper: one of the paper's five rows per domain.
         description: one line for help texts.
     """
@@ -49,6 +55,7 @@ class ApproachSpec:
     order: float = 100.0
     color: str = "#17becf"
     cost: Callable[[int], float] = _linear
+    memory: Callable[[int], float] = _local_tables
     in_paper: bool = False
     description: str = ""
 
