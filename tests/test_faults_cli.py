@@ -107,6 +107,16 @@ def test_repeated_names_run_once(tmp_path, capsys):
     assert len(pd.read_csv(tmp_path / "y" / "runs.csv")) == 2
 
 
+def test_the_protocol_refuses_a_cell_twice():
+    from coordlearn.experiment.protocol import run_experiment
+    from coordlearn.params import Parameters
+
+    with pytest.raises(ValueError, match="domain HG given more than once"):
+        run_experiment(
+            ["HG", "hg"], "IL", runs=2, episodes=300, params=Parameters(averaged_episodes=100)
+        )
+
+
 # ------------------------------------------------------------------ 2. the write phase
 
 SLOW_WRITE = """

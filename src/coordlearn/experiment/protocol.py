@@ -140,7 +140,15 @@ def make_tasks(
     samples: int = 50,
     curve_bin: int = 10,
 ) -> list[Task]:
-    """All runs of every (domain, approach) cell; each cell uses the same master seed."""
+    """All runs of every (domain, approach) cell; each cell uses the same master seed.
+
+    A name given twice is refused: its runs would be counted twice, and the cell's interval
+    would come out too narrow.
+    """
+    for kind, names in (("domain", domains), ("approach", approaches)):
+        twice = sorted({n for n in names if list(names).count(n) > 1})
+        if twice:
+            raise ValueError(f"{kind} {', '.join(twice)} given more than once")
     seeds = run_seeds(seed, params.runs, params.episodes, params.averaged_episodes, samples)
     return [
         Task(d, a, reading, params, r, s, sampled, curve_bin)
