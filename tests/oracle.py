@@ -17,6 +17,9 @@ The rules of one step, for the robots still active:
    wall reward; else entering its own goal -> goal reward and the robot arrives; else 0;
 5. a collision ends the episode (``collision_ends_episode``) or sends both robots back to their
    start cells; the episode also ends when both have arrived, or after ``step_cap`` steps.
+
+With ``action_noise`` (an invented rule) each active robot's move first fails with that
+probability, robot 1 drawing first: it stays where it is and earns 0, not the wall reward.
 """
 
 from __future__ import annotations
@@ -46,9 +49,13 @@ def move_table(domain: Domain, action_order: str = "NESW") -> list[list[int]]:
     return [[int(domain.moves[s][c]) for c in columns] for s in range(domain.n_cells)]
 
 
-def step(moves, goals, pos, active, act, cfg: DynamicsConfig, params: Parameters) -> Step:
-    """One simultaneous step of both robots (rules 1 to 4)."""
-    nxt = [moves[pos[i]][act[i]] if active[i] else pos[i] for i in (0, 1)]
+def step(moves, goals, pos, active, act, cfg: DynamicsConfig, params: Parameters, rng=None) -> Step:
+    """One simultaneous step of both robots (rules 1 to 4); ``rng`` draws the failures of
+    ``action_noise`` (unused without noise)."""
+    failed = [False, False]
+    if cfg.action_noise > 0:
+        failed = [bool(active[i] and rng.random() < cfg.action_noise) for i in (0, 1)]
+    nxt = [moves[pos[i]][act[i]] if active[i] and not failed[i] else pos[i] for i in (0, 1)]
     if not cfg.arrived_leaves:
         for i, j in ((0, 1), (1, 0)):
             if active[i] and not active[j] and nxt[i] == pos[j]:
@@ -65,7 +72,7 @@ def step(moves, goals, pos, active, act, cfg: DynamicsConfig, params: Parameters
         if collided:
             rew[i] = params.collision_reward
         elif nxt[i] == pos[i]:
-            rew[i] = params.wall_reward
+            rew[i] = 0.0 if failed[i] else params.wall_reward
         elif nxt[i] == goals[i]:
             rew[i] = params.goal_reward
             reached[i] = True
@@ -168,7 +175,7 @@ def il(domain: Domain, params: Parameters, cfg: DynamicsConfig, episodes: int, r
                 epsilon_greedy(q[i][pos[i]], params.epsilon, cfg.tie_break, rng) if active[i] else 0
                 for i in (0, 1)
             ]
-            s = step(moves, goals, pos, active, act, cfg, params)
+            s = step(moves, goals, pos, active, act, cfg, params, rng)
             for i in (0, 1):
                 if not active[i]:
                     continue

@@ -33,6 +33,10 @@ from coordlearn.params import Parameters
 
 PARAMS = Parameters()
 DOMAINS = {name: load_domain(name) for name in DOMAIN_NAMES}
+#: Any reading's rules will do for the noise tests; these are the identified reading's.
+IDENTIFIED_LIKE = DynamicsConfig(
+    initial_q=5.0, swap_is_collision=False, collision_update="bootstrap_start"
+)
 N, E, S, W = range(4)  # the default action order NESW
 
 #: More examples for a thorough search: COORDLEARN_EXAMPLES=5000 pytest tests/test_dynamics.py
@@ -77,7 +81,7 @@ class Compiled:
 
     def step(self, pos, active, act):
         a = self.arrays(pos, active, act)
-        collided = env_step(self.world, self.k, a)
+        collided = env_step(self.world, self.k, a, rng.stream(0))  # no noise: no draw
         return oracle.Step(
             (int(a.nxt[0]), int(a.nxt[1])),
             (float(a.rew[0]), float(a.rew[1])),
@@ -420,3 +424,67 @@ def test_epsilon_greedy_explores_at_rate_epsilon():
     )
     assert (np.abs(uniform - 1000) < 150).all()
     assert {epsilon_greedy(row, 0.0, True, stream) for _ in range(200)} == {1}
+
+
+class StreamDraws:
+    """The compiled stream read from Python, as the oracle's ``rng``."""
+
+    def __init__(self, seed: int) -> None:
+        self.state = rng.stream(seed)
+
+    def random(self) -> float:
+        return float(rng.random(self.state))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    domain_name=st.sampled_from(DOMAIN_NAMES),
+    noise=st.sampled_from([0.1, 0.2, 0.5]),
+    seed=st.integers(0, 2**31 - 2),
+    data=st.data(),
+)
+def test_failing_moves_agree_with_the_oracle_draw_for_draw(domain_name, noise, seed, data):
+    """Action noise (an invented rule): the compiled step and the oracle draw the same
+    failures from the same stream, and consume the same number of draws."""
+    domain = DOMAINS[domain_name]
+    cfg = IDENTIFIED_LIKE.replace(action_noise=noise)
+    n = domain.n_cells
+    pos = [data.draw(st.integers(0, n - 1)), data.draw(st.integers(0, n - 1))]
+    active = [data.draw(st.booleans()), data.draw(st.booleans())]
+    act = [data.draw(st.integers(0, 3)), data.draw(st.integers(0, 3))]
+    comp = Compiled(domain, cfg)
+    ours, theirs = rng.stream(seed), StreamDraws(seed)
+    a = comp.arrays(pos, active, act)
+    collided = env_step(comp.world, comp.k, a, ours)
+    want = oracle.step(
+        oracle.move_table(domain, cfg.action_order),
+        domain.goals,
+        pos,
+        active,
+        act,
+        cfg,
+        PARAMS,
+        theirs,
+    )
+    assert (tuple(int(x) for x in a.nxt), tuple(float(x) for x in a.rew), bool(collided)) == (
+        want.nxt,
+        want.rew,
+        want.collided,
+    )
+    assert rng.random(ours) == theirs.random()  # the same number of draws was taken
+
+
+def test_failing_moves_fail_as_often_as_the_noise_says():
+    hg = DOMAINS["HG"]
+    cfg = IDENTIFIED_LIKE.replace(action_noise=0.2)
+    comp = Compiled(hg, cfg)
+    stream = rng.stream(3)
+    a = comp.arrays([hg.cell(2, 0), hg.cell(2, 4)], [True, True], [1, 3])  # both step inwards
+    stays = 0
+    for _ in range(20_000):
+        env_step(comp.world, comp.k, a, stream)
+        stays += int(a.nxt[0] == a.pos[0]) + int(a.nxt[1] == a.pos[1])
+        assert all(a.rew[i] == 0.0 for i in (0, 1) if a.nxt[i] == a.pos[i])  # no bump
+    assert abs(stays / 40_000 - 0.2) < 0.01
+    with pytest.raises(ValueError, match="action_noise must lie in"):
+        cfg.replace(action_noise=1.0)

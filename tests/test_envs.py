@@ -19,6 +19,7 @@ from numba import njit  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test  # noqa: E402
 
 from coordlearn import envs  # noqa: E402
+from coordlearn.env import rng as kernel_rng  # noqa: E402
 from coordlearn.env.domains import DOMAIN_NAMES  # noqa: E402
 from coordlearn.env.dynamics import advance_pair, step_pair  # noqa: E402
 from coordlearn.experiment.readings import get_reading  # noqa: E402
@@ -95,13 +96,14 @@ def kernel_reference(
     sequence, ``step_pair`` then ``advance_pair`` until the episode ends, the step cap, or
     the sequence's length.  Per step the outputs of the robots active before it (-1 / NaN /
     False for the others)."""
+    stream = kernel_rng.stream(0)  # drawn from only with action noise (no reading here has it)
     for s in range(actions.shape[0]):
         p0, p1, on0, on1 = starts[0], starts[1], True, True
         t = 0
         done = False
         while t < k.step_cap and t < lengths[s]:
             n0, n1, r0, r1, g0, g1, hit = step_pair(
-                moves, goals, p0, p1, actions[s, t, 0], actions[s, t, 1], on0, on1, k
+                moves, goals, p0, p1, actions[s, t, 0], actions[s, t, 1], on0, on1, k, stream
             )
             q0, q1, o0, o1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, hit, starts, k)
             cap = t + 1 >= k.step_cap

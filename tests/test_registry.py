@@ -44,7 +44,7 @@ class ShortestPath(Approach):
                     for p, g in ((p0, ctx.goals[0]), (p1, ctx.goals[1]))
                 )
                 n0, n1, r0, r1, g0, g1, hit = step_pair(
-                    moves, ctx.goals, p0, p1, a0, a1, on0, on1, k
+                    moves, ctx.goals, p0, p1, a0, a1, on0, on1, k, ctx.stream
                 )
                 log.returns[ep] += (r0 if on0 else 0.0, r1 if on1 else 0.0)
                 for i, (on, g) in enumerate(((on0, g0), (on1, g1))):

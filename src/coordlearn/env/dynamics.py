@@ -232,12 +232,25 @@ class DynamicsConfig:
         evidence="[paper] lambda = 0.8 is in Table I",
         study=("q_lambda", "q_lambda,initial_q=0"),
     )
+    action_noise: float = open_point(
+        0.0,
+        group="environment",
+        section="-",
+        point="a move fails and the robot stays",
+        wording="a move fails with probability {} and the robot stays where it was (no wall bump)",
+        values=(0.0, 0.1, 0.2),
+        evidence="[choice] the text's moves are deterministic; stochastic moves are a common "
+        "variant of these grids",
+        invented=True,
+    )
 
     def __post_init__(self) -> None:
         if not isinstance(self.step_cap, (int, np.integer)) or self.step_cap < 1:
             raise ValueError(f"step_cap must be a whole number >= 1, got {self.step_cap!r}")
         if self.move_cost < 0:
             raise ValueError(f"move_cost must be >= 0, got {self.move_cost}")
+        if not 0.0 <= self.action_noise < 1.0:
+            raise ValueError(f"action_noise must lie in [0, 1), got {self.action_noise}")
         check_choices(
             self,
             {
@@ -290,6 +303,7 @@ class Kernel(NamedTuple):
     jsal_fixed_arrived: bool
     use_trace: bool
     trace_decay: float  # gamma * lambda of Q(lambda)
+    action_noise: float  # probability that a robot's move fails (it stays, reward 0)
 
 
 def kernel_args(params, dynamics: DynamicsConfig) -> Kernel:
@@ -313,6 +327,7 @@ def kernel_args(params, dynamics: DynamicsConfig) -> Kernel:
         dynamics.jsal_arrived == "fixed",
         bool(dynamics.baseline_trace),
         float(params.gamma * params.trace_decay),
+        float(dynamics.action_noise),
     )
 
 
@@ -334,7 +349,7 @@ class World(NamedTuple):
 
 
 @helper
-def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
+def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k, stream):
     """One simultaneous step (steps 1 to 3 of the module docstring) on scalars.
 
     ``p0, p1`` are the robots' cells, ``a0, a1`` their actions, ``on0, on1`` whether each is
@@ -342,9 +357,19 @@ def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
     end in (before any reset), their environment rewards, whether each reached its goal, and
     whether they collided.  Inactive (arrived) robots stay put and earn 0.  The compiled
     loops keep the robots' state in scalars: with 2-element arrays they run half as fast.
+
+    With ``action_noise`` (an invented rule, off in both readings) each active robot's move
+    fails with that probability, one draw from ``stream`` per active robot, robot 1 first; a
+    robot whose move failed stays where it was and earns 0 (it did not bump into a wall).
+    Without noise nothing is drawn, so the runs are those of the deterministic rules.
     """
-    n0 = moves[p0, a0] if on0 else p0
-    n1 = moves[p1, a1] if on1 else p1
+    f0 = False
+    f1 = False
+    if k.action_noise > 0.0:
+        f0 = on0 and rng.random(stream) < k.action_noise
+        f1 = on1 and rng.random(stream) < k.action_noise
+    n0 = moves[p0, a0] if on0 and not f0 else p0
+    n1 = moves[p1, a1] if on1 and not f1 else p1
     if not k.arrived_leaves:
         # an arrived robot that stays on the grid is an obstacle: moving into it is a bump
         if on0 and not on1 and n0 == p1:
@@ -357,19 +382,19 @@ def step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k):
             collided = True
         elif k.swap_is_collision and n0 == p1 and n1 == p0:
             collided = True
-    r0, g0 = _reward(on0, collided, p0, n0, goals[0], k)
-    r1, g1 = _reward(on1, collided, p1, n1, goals[1], k)
+    r0, g0 = _reward(on0, collided, p0, n0, goals[0], k, f0)
+    r1, g1 = _reward(on1, collided, p1, n1, goals[1], k, f1)
     return n0, n1, r0, r1, g0, g1, collided
 
 
 @helper
-def _reward(on, collided, p, n, goal, k):
+def _reward(on, collided, p, n, goal, k, failed):
     if not on:
         return 0.0, False
     if collided:
         return k.collision_reward, False
     if n == p:
-        return k.wall_reward, False
+        return (0.0 if failed else k.wall_reward), False
     if n == goal:
         return k.goal_reward, True
     return 0.0, False
@@ -403,7 +428,7 @@ class StepArrays(NamedTuple):
 
 
 @helper
-def env_step(world, k, s):
+def env_step(world, k, s, stream):
     """:func:`step_pair` on the :class:`StepArrays` ``s``: writes the cells moved into into
     ``s.nxt``, the rewards into ``s.rew`` and the arrivals into ``s.reached``; returns
     whether the robots collided."""
@@ -417,6 +442,7 @@ def env_step(world, k, s):
         s.active[0],
         s.active[1],
         k,
+        stream,
     )
     s.nxt[0], s.nxt[1], s.rew[0], s.rew[1], s.reached[0], s.reached[1] = n0, n1, r0, r1, g0, g1
     return collided

@@ -52,6 +52,7 @@ from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from coordlearn.compiled import helper
+from coordlearn.env import rng
 from coordlearn.env.domains import DOMAIN_NAMES, Domain
 from coordlearn.env.dynamics import (
     DynamicsConfig,
@@ -80,11 +81,11 @@ _SHARED_GOAL = (220, 200, 230)
 
 
 @helper
-def _kernel_step(moves, goals, starts, p0, p1, on0, on1, a0, a1, k):
+def _kernel_step(moves, goals, starts, p0, p1, on0, on1, a0, a1, k, stream):
     """One step of the learners' compiled loop: :func:`step_pair` then :func:`advance_pair`,
     in one call (one Python-to-Numba dispatch per environment step instead of two).  Called
     from Python, so Numba compiles it on its own; the helpers inline into it."""
-    n0, n1, r0, r1, g0, g1, collided = step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k)
+    n0, n1, r0, r1, g0, g1, collided = step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k, stream)
     q0, q1, o0, o1, done = advance_pair(p0, p1, on0, on1, n0, n1, g0, g1, collided, starts, k)
     return q0, q1, o0, o1, r0, r1, g0, g1, collided, done
 
@@ -167,6 +168,7 @@ class TwoRobotGridEnv(ParallelEnv):
         #: centralised training; ``state()`` returns it.
         self.state_space = gymnasium.spaces.MultiDiscrete([n + 1, n + 1])
 
+        self._stream = rng.stream(0)  # drawn from only with action_noise (reset seeds it)
         self._np_random: np.random.Generator | None = None
         self._np_random_seed: int | None = None
         self._cells = [int(self.domain.starts[0]), int(self.domain.starts[1])]
@@ -212,6 +214,10 @@ class TwoRobotGridEnv(ParallelEnv):
         self._active = [True, True]
         self._arrived = [False, False]
         self._t = 0
+        if self._kernel.action_noise > 0.0:
+            # the invented failing moves draw from the kernel's own stream, seeded from
+            # np_random so that reset(seed=...) fixes them too
+            self._stream = rng.stream(int(self.np_random.integers(2**31 - 1)))
         self.agents = list(AGENTS)
         return {a: self._observe(i) for i, a in enumerate(AGENTS)}, {a: {} for a in AGENTS}
 
@@ -247,6 +253,7 @@ class TwoRobotGridEnv(ParallelEnv):
             acts[0],
             acts[1],
             self._kernel,
+            self._stream,
         )
         self._cells = [p0, p1]
         self._t += 1

@@ -68,7 +68,10 @@ BASE = LITERAL.dynamics.replace(
 
 
 # Fields added after the study's first runs, with the values those runs had.
-_LEGACY_DEFAULTS = {"baseline_trace": False}
+_LEGACY_DEFAULTS = {"baseline_trace": False, "action_noise": 0.0}
+#: Fields added after the whole study was run: left out of its rows while at these values,
+#: so that the committed study reads (and re-runs) exactly as it was written.
+_AFTER_STUDY = {"action_noise": 0.0}
 
 
 @dataclass(frozen=True)
@@ -240,7 +243,13 @@ class Study:
 
 def _config_row(cand: Candidate) -> dict[str, object]:
     row: dict[str, object] = {"candidate": cand.name}
-    row.update(asdict(cand.dynamics))
+    row.update(
+        {
+            k: v
+            for k, v in asdict(cand.dynamics).items()
+            if k not in _AFTER_STUDY or v != _AFTER_STUDY[k]
+        }
+    )
     row["robot_cells"] = json.dumps(cand.robot_cells, sort_keys=True) if cand.robot_cells else ""
     return row
 

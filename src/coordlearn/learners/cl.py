@@ -543,7 +543,7 @@ def cl_loop(world, k, stream, episodes, log, tables, setup, scratch):
                             act[i] = epsilon_greedy(est, k.epsilon, k.tie_random, stream)
                         else:
                             act[i] = epsilon_greedy(q[i, pos[i]], k.epsilon, k.tie_random, stream)
-            collided = env_step(world, k, s_arrays)
+            collided = env_step(world, k, s_arrays, stream)
             if collided and ep < n_off:
                 if nxt[0] == nxt[1]:
                     counts[nxt[0]] += 1.0

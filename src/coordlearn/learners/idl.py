@@ -302,7 +302,7 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
                     act[i] = epsilon_greedy(q[i, s], k.epsilon, k.tie_random, stream)  # lines 11-12
                 counts[i, 0] += 1
                 in_traj[i, s] = True  # line 13: only membership is ever asked of the list
-            collided = env_step(world, k, s_arrays)
+            collided = env_step(world, k, s_arrays, stream)
             for i in range(2):
                 if not active[i]:
                     continue

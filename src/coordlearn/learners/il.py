@@ -62,7 +62,9 @@ def il_loop(world, k, stream, episodes, log, q, tr):
                     if q[1, p1, a1] != row_max(q[1, p1]):
                         traces.clear(e, buf, nbuf, 1)
                     traces.visit(e, buf, nbuf, 1, (n + p1) * 4 + a1)
-            n0, n1, r0, r1, g0, g1, collided = step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k)
+            n0, n1, r0, r1, g0, g1, collided = step_pair(
+                moves, goals, p0, p1, a0, a1, on0, on1, k, stream
+            )
             if on0:
                 b = bootstrap(collided, g0, n0, starts[0], k)
                 if b != NO_UPDATE:

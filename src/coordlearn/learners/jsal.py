@@ -86,7 +86,9 @@ def jsal_loop(world, k, stream, episodes, log, q, tr, vmax):
                 if q[js, ja] != row_max(q[js]):
                     traces.clear(e, buf, nbuf, 0)  # Watkins: exploration cuts traces
                 traces.visit(e, buf, nbuf, 0, js * 16 + ja)
-            n0, n1, r0, r1, g0, g1, collided = step_pair(moves, goals, p0, p1, a0, a1, on0, on1, k)
+            n0, n1, r0, r1, g0, g1, collided = step_pair(
+                moves, goals, p0, p1, a0, a1, on0, on1, k, stream
+            )
             b = joint_bootstrap_pair(collided, g0, g1, on0, on1, n0, n1, starts, n, k)
             if b != NO_UPDATE:
                 # the joint learner earns both robots' rewards and pays a move cost for each
