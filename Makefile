@@ -9,7 +9,7 @@ JOBS   ?= 2
 $(BIN)/.installed: pyproject.toml requirements.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -r requirements.txt -e ".[test,book,envs,lint]"
+	$(BIN)/pip install -q -r requirements.txt -e ".[test,book,envs,lint,cluster]"
 	touch $@
 
 # Tables II and III under both readings at the paper's full protocol (25 runs x 10,000

@@ -6,6 +6,7 @@
     coordlearn reproduce [--domains ...] [--approaches ...] [--reading identified]
                          [--jobs N] --out DIR
     coordlearn identify [--jobs N] [--out data/identification]
+    coordlearn sweep GRID.toml --out DIR [--jobs N] [--dask local|ADDRESS]
 
 Bad input ends with one line on stderr (``coordlearn: error: ...``) and exit status 2, before
 any work starts; Ctrl-C ends with status 130 within about a second and leaves the output
@@ -167,6 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--seed", type=int, default=0)
     ident.add_argument("--stage", choices=("all", "grid", "cells"), default="all")
     ident.add_argument("--out", default="data/identification")
+
+    from coordlearn.experiment import sweep
+
+    sweep.add_parser(sub)
     return parser
 
 
@@ -268,6 +273,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 else set()
             )
             return _run_cells(args, domains, approaches, traj)
+        if args.command == "sweep":
+            from coordlearn.experiment import sweep
+            from coordlearn.experiment.output import writer_lock
+
+            with writer_lock(Path(args.out)):  # one sweep writes a folder at a time
+                return sweep.main(args)
         if args.command == "identify":
             from coordlearn.experiment.identify import main as identify_main
             from coordlearn.experiment.output import writer_lock

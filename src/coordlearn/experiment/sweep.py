@@ -1,0 +1,1117 @@
+"""Sweeps over readings: the engine of ``coordlearn sweep`` (the multiverse).
+
+The paper leaves many rules open (:mod:`coordlearn.open_points`), and the two readings that
+travel through the reproduction are two points among many defensible ones.  A *multiverse
+analysis* (Steegen, Tuerlinckx, Gelman & Vanpaemel 2016, "Increasing transparency through a
+multiverse analysis", *Perspectives on Psychological Science* 11(5)) runs every defensible
+combination of such decisions and reports all of them; a *specification curve* (Simonsohn,
+Simmons & Nelson 2020, "Specification curve analysis", *Nature Human Behaviour* 4) sorts the
+results to show how much the conclusion depends on them.  This module computes the universes:
+one table row per (reading, domain, approach) cell, each at the paper's protocol or a smaller
+one.
+
+**The grid file** (TOML, :func:`load_grid`) names the domains, the approaches, the protocol
+(``runs``, ``episodes``, ``window``, ``seed``), the base reading (``literal`` or
+``identified``) and a ``[factors]`` table: open point (plain or grouped name, as
+:func:`~coordlearn.experiment.readings.resolve` takes it) -> list of values, or
+``robot_cells.<DOMAIN>`` -> list of (row, col) pairs.  ``mode = "grid"`` crosses the
+factors; ``mode = "sample"`` draws ``size`` readings as a Latin hypercube over the factors'
+value lists (each factor's levels balanced; among a few such draws the one whose readings
+lie farthest apart, the maximin criterion of Morris & Mitchell 1995), seeded with
+``sample_seed``.  A factor given as the string ``"values"`` takes the open point's declared
+defensible values.  Every mistake in the file is one :class:`SweepError` naming the file,
+the key and the problem.
+
+**Runs are stored once and shared.**  Every run goes to ``runs.csv`` under a *run key*, a hash
+of exactly what determines its numbers (:func:`run_key`): the code (a hash of the package's
+sources, :func:`code_version`), the approach, the domain as the reading uses it (map and
+robot cells), the protocol and seed, the dynamics except the Step metric (which only reads
+the stored ``steps_max`` / ``steps_mean``), and only the option group that the approach
+reads (IDL's options for IDL, none for IL and JSAL).  So readings that differ only in IDL's
+options share their IL and JSAL runs, a reading that differs only in ``metric.step_metric``
+shares all of them, an interrupted sweep resumes, and an extended grid runs only what is new.
+A reading is named by :func:`reading_id`, a hash of its fields.
+
+**Outputs are deterministic.**  Runs are stored cell by cell (atomically, at most every few
+seconds and whenever the sweep stops, even by an interruption), ``runs.csv`` is kept in the
+grid's order, and ``summary.csv`` is always computed from the stored (rounded) rows; so the
+files are byte-identical whether the sweep ran in one go or was resumed, on one process, on
+``jobs`` worker processes (joblib) or on a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import functools
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+import coordlearn
+from coordlearn.env.domains import DOMAIN_NAMES, Domain, load_domain
+from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.experiment.metrics import summarise_frame
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, RunSummary, Task, execute, make_tasks
+from coordlearn.experiment.readings import (
+    LITERAL,
+    READINGS,
+    Reading,
+    get_reading,
+    option_groups,
+    resolve,
+)
+from coordlearn.experiment.reporting import check_writable, write_csv_atomic
+from coordlearn.learners import get_spec
+from coordlearn.open_points import OpenPoint
+from coordlearn.params import Parameters
+
+#: The keys a grid file may have.
+GRID_KEYS = (
+    "domains",
+    "approaches",
+    "runs",
+    "episodes",
+    "seed",
+    "base",
+    "mode",
+    "size",
+    "sample_seed",
+    "window",
+    "factors",
+)
+MODES = ("grid", "sample")
+
+#: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
+#: the runs of a key are stored together), ``reading_id`` the first reading that needed them.
+RUN_COLUMNS = (
+    "run_key",
+    "reading_id",
+    "domain",
+    "approach",
+    "run",
+    "seed",
+    "reward",
+    "collision_fraction",
+    "steps_max",
+    "steps_mean",
+    "arrived_fraction",
+    "states",
+    "actions",
+    "q_values",
+)
+_TEXT_COLUMNS = ("run_key", "reading_id", "domain", "approach")
+_INT_COLUMNS = ("run", "seed")
+
+#: Setting this environment variable pins the code version of :func:`code_version`: for a
+#: change known to leave every number as it was (a comment), so that stored runs stay valid,
+#: and for tests that must not depend on other files being edited meanwhile.
+CODE_VERSION_ENV = "COORDLEARN_SWEEP_CODE_VERSION"
+
+# How often finished cells are written to runs.csv while a sweep goes on: rewriting the whole
+# file after every cell would cost more than the runs in a large sweep of short cells.  An
+# interruption (an exception, Ctrl-C) still writes every finished cell.
+_FLUSH_SECONDS = 5.0
+# Latin hypercube draws compared by the maximin criterion (only for samples up to this size:
+# the criterion compares every pair of readings).
+_LHS_CANDIDATES = 16
+_LHS_MAXIMIN_SIZE = 1_000
+
+
+class SweepError(ValueError):
+    """A bad grid file or sweep argument; the message is one line naming the file and key."""
+
+
+# ----------------------------------------------------------------------------------- grid file
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a grid: an open point (``name`` = ``group.field``) or the robot cells
+    of one domain (``name`` = ``robot_cells.DOMAIN``), with its values (checked and coerced
+    to the field's type; for robot cells ``((row, col), (row, col))`` pairs)."""
+
+    key: str
+    name: str
+    values: tuple[Any, ...]
+
+    @property
+    def cells_of(self) -> str | None:
+        """The domain whose robot cells this factor sets, or None for an open point."""
+        group, _, rest = self.name.partition(".")
+        return rest if group == "robot_cells" else None
+
+    def label(self, value: Any) -> str:
+        if self.cells_of is not None:
+            return f"{self.key}={json.dumps([list(p) for p in value])}"
+        return f"{self.key}={value}"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A sweep as a grid file describes it (:func:`load_grid`).
+
+    Attributes:
+        path: the grid file (named in error messages).
+        domains, approaches: the cells of every reading, in this order.
+        runs, episodes, window: the protocol (window = the last episodes averaged).
+        seed: the master seed of every cell's runs.
+        base: the reading the factors change (``literal`` or ``identified``).
+        mode: ``grid`` (every combination) or ``sample`` (a Latin hypercube).
+        size, sample_seed: the sample's size and seed (``sample`` mode only).
+        factors: what varies, in the file's order.
+    """
+
+    path: Path
+    domains: tuple[str, ...]
+    approaches: tuple[str, ...]
+    runs: int
+    episodes: int
+    window: int
+    seed: int = 0
+    base: str = "identified"
+    mode: str = "grid"
+    size: int | None = None
+    sample_seed: int | None = None
+    factors: tuple[Factor, ...] = ()
+
+    @property
+    def params(self) -> Parameters:
+        """Table I's parameters with this grid's protocol."""
+        return Parameters().replace(
+            runs=self.runs, episodes=self.episodes, averaged_episodes=self.window
+        )
+
+    @property
+    def combinations(self) -> int:
+        """The number of readings that crossing every factor would make."""
+        return math.prod(len(f.values) for f in self.factors)
+
+    def readings(self) -> list[Reading]:
+        """The readings of the sweep: every combination of the factors (``grid``, the last
+        factor varying fastest) or the Latin hypercube sample (``sample``)."""
+        return list(self._readings)
+
+    @functools.cached_property
+    def _readings(self) -> tuple[Reading, ...]:
+        # computed once: main() and run_sweep() both ask, and a sample takes a moment to draw
+        levels = [len(f.values) for f in self.factors]
+        if self.mode == "sample":
+            assert self.size is not None and self.sample_seed is not None
+            design = latin_hypercube(levels, self.size, self.sample_seed)
+            combos: list[tuple[int, ...]] = [tuple(int(i) for i in row) for row in design]
+        else:
+            combos = list(itertools.product(*(range(n) for n in levels)))
+        base = get_reading(self.base)
+        try:
+            out = tuple(self._apply(base, combo) for combo in combos)
+        except ValueError as exc:  # a combination that the fields reject together
+            raise SweepError(f"{self.path}: factors: {exc}") from None
+        return out
+
+    def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
+        values: dict[str, Any] = {}
+        cells = dict(base.robot_cells)
+        labels = []
+        for factor, i in zip(self.factors, combo):
+            value = factor.values[i]
+            labels.append(factor.label(value))
+            if factor.cells_of is not None:
+                cells[factor.cells_of] = value
+            else:
+                values[factor.name] = value
+        name = ",".join(labels) or base.name
+        return base.replace(name=name, robot_cells=cells, **values)
+
+
+def load_grid(path: str | Path) -> Grid:
+    """Read and check a grid file (TOML; see the module's docstring for its keys).
+
+    Raises:
+        SweepError: one line naming the file, the key and the problem.
+    """
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SweepError(f"{p}: no such grid file") from None
+    except OSError as exc:
+        raise SweepError(f"{p}: cannot read the grid file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{p}: not valid TOML: {exc}") from None
+    return _GridReader(p, raw).grid()
+
+
+class _GridReader:
+    """Checks the keys of one parsed grid file; every problem is one SweepError."""
+
+    def __init__(self, path: Path, raw: dict[str, Any]) -> None:
+        self.path, self.raw = path, raw
+
+    def fail(self, key: str, problem: str) -> SweepError:
+        return SweepError(f"{self.path}: {key}: {problem}")
+
+    def grid(self) -> Grid:
+        unknown = [k for k in self.raw if k not in GRID_KEYS]
+        if unknown:
+            raise self.fail(unknown[0], f"unknown key; the keys are {', '.join(GRID_KEYS)}")
+        for key in ("domains", "approaches", "runs", "episodes"):
+            if key not in self.raw:
+                raise self.fail(key, "missing; a grid needs domains, approaches, runs, episodes")
+        domains = self.names("domains", lambda n: self.domain_name("domains", n))
+        approaches = self.names("approaches", self.approach_name)
+        runs = self.integer("runs", 2, "at least 2 (for a confidence interval)")
+        episodes = self.integer("episodes", 2, "at least 2")
+        # The paper averages the last 2,000 of 10,000 episodes: the last fifth, at most 2,000.
+        window = self.integer("window", 1, "at least 1", default=min(2_000, episodes // 5))
+        if window >= episodes:
+            raise self.fail("window", f"must be below episodes ({episodes}), got {window}")
+        seed = self.integer("seed", 0, "a whole number >= 0", default=0)
+        base = self.choice("base", tuple(READINGS), "identified")
+        mode = self.choice("mode", MODES, "grid")
+        size = sample_seed = None
+        if mode == "sample":
+            for key in ("size", "sample_seed"):
+                if key not in self.raw:
+                    raise self.fail(key, 'missing (mode = "sample" needs size and sample_seed)')
+            size = self.integer("size", 1, "at least 1")
+            sample_seed = self.integer("sample_seed", 0, "a whole number >= 0")
+        else:
+            for key in ("size", "sample_seed"):
+                if key in self.raw:
+                    raise self.fail(key, 'only with mode = "sample"')
+        factors = self.factors(get_reading(base), domains)
+        grid = Grid(
+            path=self.path,
+            domains=domains,
+            approaches=approaches,
+            runs=runs,
+            episodes=episodes,
+            window=window,
+            seed=seed,
+            base=base,
+            mode=mode,
+            size=size,
+            sample_seed=sample_seed,
+            factors=factors,
+        )
+        if size is not None and size > grid.combinations:
+            raise self.fail(
+                "size",
+                f"{size} is more than the {grid.combinations} readings the factors make; "
+                'use mode = "grid"',
+            )
+        grid.readings()  # combinations that the fields reject together fail here, not later
+        return grid
+
+    def names(self, key: str, check: Any) -> tuple[str, ...]:
+        value = self.raw[key]
+        if not isinstance(value, list) or not value:
+            raise self.fail(key, "must be a non-empty list of names")
+        out = [check(v) for v in value]
+        repeated = sorted({n for n in out if out.count(n) > 1})
+        if repeated:
+            raise self.fail(key, f"{repeated[0]} is listed twice")
+        return tuple(out)
+
+    def domain_name(self, key: str, name: Any) -> str:
+        upper = name.strip().upper() if isinstance(name, str) else None
+        if upper not in DOMAIN_NAMES:
+            raise self.fail(key, f"unknown domain {name!r}; choose from {', '.join(DOMAIN_NAMES)}")
+        return upper
+
+    def approach_name(self, name: Any) -> str:
+        if not isinstance(name, str):
+            raise self.fail("approaches", f"{name!r} is not a name")
+        try:
+            return get_spec(name).name
+        except KeyError as exc:
+            raise self.fail("approaches", str(exc.args[0])) from None
+
+    def integer(self, key: str, minimum: int, words: str, default: int | None = None) -> int:
+        if key not in self.raw and default is not None:
+            return default
+        value = self.raw[key]
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise self.fail(key, f"must be {words}, got {value!r}")
+        return value
+
+    def choice(self, key: str, choices: tuple[str, ...], default: str) -> str:
+        value = self.raw.get(key, default)
+        if value not in choices:
+            raise self.fail(key, f"must be one of {', '.join(choices)}, got {value!r}")
+        return str(value)
+
+    def factors(self, base: Reading, domains: tuple[str, ...]) -> tuple[Factor, ...]:
+        table = self.raw.get("factors", {})
+        if not isinstance(table, dict):
+            raise self.fail("factors", "must be a table: [factors] with open point = [values]")
+        out: list[Factor] = []
+        for key, values in _flatten(table):
+            where = f"factors.{key}"
+            group, _, rest = key.partition(".")
+            if key == "robot_cells":
+                raise self.fail(
+                    where, "name the domain: robot_cells.<DOMAIN>, e.g. robot_cells.SUNY"
+                )
+            if group == "robot_cells":
+                factor = self.cells_factor(where, key, rest, values, domains)
+            else:
+                factor = self.point_factor(where, key, values, base)
+            twin = next((f for f in out if f.name == factor.name), None)
+            if twin is not None:
+                raise self.fail(where, f"the same open point as factors.{twin.key}")
+            out.append(factor)
+        return tuple(out)
+
+    def point_factor(self, where: str, key: str, values: Any, base: Reading) -> Factor:
+        try:
+            op = resolve(key)
+        except KeyError as exc:
+            raise self.fail(where, str(exc.args[0])) from None
+        if values == "values":  # the declared defensible values
+            values = list(op.values)
+        if not isinstance(values, list) or not values:
+            raise self.fail(where, 'must be a non-empty list of values (or "values")')
+        kind = _field_kind(op)
+        name = f"{op.group}.{op.name}"
+        out = []
+        for v in values:
+            if not _is_kind(v, kind):
+                raise self.fail(where, f"{v!r} is not a {_KIND_WORDS[kind]}")
+            try:
+                reading = base.replace(**{name: v})  # the field's own checks
+            except ValueError as exc:
+                raise self.fail(where, f"{v!r} is rejected: {exc}") from None
+            out.append(_value(reading, op))
+        self.distinct(where, out)
+        return Factor(key, name, tuple(out))
+
+    def cells_factor(
+        self, where: str, key: str, domain: str, values: Any, domains: tuple[str, ...]
+    ) -> Factor:
+        name = self.domain_name(where, domain)
+        if name not in domains:
+            raise self.fail(where, f"{name} is not among the grid's domains")
+        if not isinstance(values, list) or not values:
+            raise self.fail(where, "must be a non-empty list of [[row, col], [row, col]] pairs")
+        dom = load_domain(name)
+        out = []
+        for v in values:
+            pair = _cell_pair(v)
+            if pair is None:
+                raise self.fail(where, f"{v!r} is not a pair [[row, col], [row, col]]")
+            for cell in pair:
+                try:
+                    dom.cell(*cell)
+                except ValueError as exc:
+                    raise self.fail(where, str(exc)) from None
+            if pair[0] == pair[1]:
+                raise self.fail(where, f"{v!r} puts both robots on the same cell")
+            out.append(pair)
+        self.distinct(where, out)
+        return Factor(key, f"robot_cells.{name}", tuple(out))
+
+    def distinct(self, where: str, values: list[Any]) -> None:
+        for i, v in enumerate(values):
+            if v in values[:i]:
+                raise self.fail(where, f"{v!r} is listed twice")
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    # An unquoted dotted key (idl.decay = [...]) makes a nested table in TOML; read it as the
+    # quoted key ("idl.decay" = [...]) that it was meant to be.
+    for key, value in table.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
+_KIND_WORDS = {
+    "bool": "boolean (true or false)",
+    "int": "whole number",
+    "float": "number",
+    "str": "string",
+}
+
+
+def _field_kind(op: OpenPoint) -> str:
+    owner = type(LITERAL.options(op.group)) if op.group in option_groups() else DynamicsConfig
+    kind = {f.name: f.type for f in dataclasses.fields(owner)}[op.name]
+    kind = kind if isinstance(kind, str) else getattr(kind, "__name__", str(kind))
+    return kind if kind in _KIND_WORDS else "str"
+
+
+def _is_kind(value: Any, kind: str) -> bool:
+    # TOML has its own types: only a TOML boolean is a boolean, only an integer a whole number
+    if kind == "bool":
+        return isinstance(value, bool)
+    if isinstance(value, bool):
+        return False
+    if kind == "int":
+        return isinstance(value, int)
+    if kind == "float":
+        return isinstance(value, (int, float)) and math.isfinite(value)
+    return isinstance(value, str)
+
+
+def _value(reading: Reading, op: OpenPoint) -> Any:
+    # the value as the reading holds it (coerced to the field's type)
+    for point, value in reading.settings():
+        if (point.group, point.name) == (op.group, op.name):
+            return value
+    raise KeyError(op.name)  # pragma: no cover - resolve() found it among the settings
+
+
+def _cell_pair(value: Any) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    def cell(v: Any) -> tuple[int, int] | None:
+        ok = isinstance(v, list) and len(v) == 2
+        ok = ok and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+        return (int(v[0]), int(v[1])) if ok else None
+
+    if not isinstance(value, list) or len(value) != 2:
+        return None
+    a, b = cell(value[0]), cell(value[1])
+    return (a, b) if a is not None and b is not None else None
+
+
+# -------------------------------------------------------------------------- the sample design
+
+
+def latin_hypercube(levels: Sequence[int], size: int, seed: int) -> np.ndarray:
+    """A ``(size, len(levels))`` array of level indices: a Latin hypercube over factors with
+    ``levels[j]`` values each, with distinct rows.
+
+    Each column holds every level ``size // levels[j]`` or one more times (which levels get
+    the extra one is drawn), in a random order.  Among :data:`_LHS_CANDIDATES` such draws
+    (for up to 1,000 rows) the one whose closest two rows differ in the most factors is
+    kept (maximin, Morris & Mitchell 1995), then repeated rows are made distinct by swapping
+    levels between rows within a column, which keeps every column's balance.  Everything is
+    drawn from ``numpy.random.default_rng(seed)``.
+    """
+    if size < 1:
+        raise ValueError(f"a sample has at least one reading, got size {size}")
+    if size > math.prod(levels):
+        raise ValueError(f"{size} distinct rows cannot be drawn from {math.prod(levels)}")
+    rng = np.random.default_rng(seed)
+    best: np.ndarray | None = None
+    best_score: tuple[float, int] | None = None
+    for _ in range(_LHS_CANDIDATES if size <= _LHS_MAXIMIN_SIZE else 1):
+        design = np.empty((size, len(levels)), dtype=np.int64)
+        for j, n in enumerate(levels):
+            column = np.tile(rng.permutation(n), -(-size // n))[:size]
+            design[:, j] = rng.permutation(column)
+        score = _maximin(design)
+        if best_score is None or score > best_score:
+            best, best_score = design, score
+    assert best is not None
+    return _distinct_rows(best, rng)
+
+
+def _maximin(design: np.ndarray) -> tuple[float, int]:
+    # (the smallest Hamming distance between two rows, minus how many pairs are that close)
+    n = design.shape[0]
+    if n < 2:
+        return (math.inf, 0)
+    dist = np.zeros((n, n), dtype=np.int64)
+    for j in range(design.shape[1]):
+        dist += design[:, j, None] != design[None, :, j]
+    upper = dist[np.triu_indices(n, k=1)]
+    low = int(upper.min())
+    return (float(low), -int((upper == low).sum()))
+
+
+def _distinct_rows(design: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    rows = design.copy()
+    n, k = rows.shape
+
+    def distinct(a: np.ndarray) -> int:
+        return len({tuple(r) for r in a.tolist()})
+
+    have = distinct(rows)
+    for _ in range(200 * n * max(k, 1)):
+        if have == n:
+            return rows
+        i, j, c = int(rng.integers(n)), int(rng.integers(n)), int(rng.integers(k))
+        trial = rows.copy()
+        trial[i, c], trial[j, c] = rows[j, c], rows[i, c]
+        got = distinct(trial)
+        if got > have:
+            rows, have = trial, got
+    if have == n:
+        return rows
+    raise ValueError(f"could not draw {n} distinct readings; choose a smaller size")
+
+
+# ------------------------------------------------------------------------------ ids and keys
+
+
+def reading_id(reading: Reading) -> str:
+    """A short stable name of a reading: 12 hex digits of the SHA-256 of the fields where it
+    departs from the literal reading (sorted JSON; the reading's name is not part of it).
+
+    Only the departures count, so that a new open point, declared later with the literal
+    reading's value as its default, leaves every earlier reading's id (and run) as it was.
+    """
+    blob = json.dumps(_departures(reading.fields(), LITERAL.fields()), sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def _departures(values: dict[str, Any], literal: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in values.items() if k not in literal or v != literal[k]}
+
+
+#: The modules whose code determines a run's numbers (the rest only moves or shows them).
+NUMBER_MODULES = (
+    "env",
+    "learners",
+    "experiment/protocol.py",
+    "experiment/metrics.py",
+    "experiment/readings.py",
+    "params.py",
+    "compiled.py",
+)
+
+
+def code_version() -> str:
+    """A hash (16 hex digits) of the code that determines a run's numbers, computed once per
+    process; or the value of ``$COORDLEARN_SWEEP_CODE_VERSION`` (:data:`CODE_VERSION_ENV`).
+
+    It hashes the syntax trees of :data:`NUMBER_MODULES` without their docstrings, so that a
+    comment, a docstring or a reformatting keeps the stored runs, while any change to the
+    code itself makes them stale.
+    """
+    return os.environ.get(CODE_VERSION_ENV) or _source_digest()
+
+
+@functools.cache
+def _source_digest() -> str:
+    root = Path(coordlearn.__file__).resolve().parent
+    files: list[Path] = []
+    for name in NUMBER_MODULES:
+        path = root / name
+        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    digest = hashlib.sha256()
+    for path in files:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (
+                isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef))
+                and body
+                and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)
+            ):
+                node.body = body[1:] or [ast.Pass()]
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(ast.dump(tree, include_attributes=False).encode() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def _domain_digest(domain: Domain) -> str:
+    # the map as the run sees it (cells, moves, robot cells, goals): a map file edited since
+    # the runs were stored gives other keys, and equal robot cells give equal keys however
+    # the reading spells them
+    digest = hashlib.sha256(domain.name.encode())
+    for part in (domain.coords, domain.moves, np.array(domain.starts), np.array(domain.goals)):
+        arr = np.ascontiguousarray(part, dtype=np.int64)
+        digest.update(repr(arr.shape).encode())
+        digest.update(arr.tobytes())
+    return digest.hexdigest()[:16]
+
+
+def run_key(reading: Reading, domain: str, approach: str, params: Parameters, seed: int) -> str:
+    """The key of the runs of one cell: a hash of what determines their numbers.
+
+    That is the code (:func:`code_version`), the approach, the domain as ``reading`` uses it
+    (its map and robot cells), the master seed, the protocol (``params``: runs, episodes,
+    window, ...), every dynamics field except ``step_metric`` (both Step metrics are stored),
+    and the options of the one option group the approach reads (none for IL and JSAL).
+    """
+    spec = get_spec(approach)
+    # only what departs from the defaults, so that a new open point (defaulting to the old
+    # behaviour) keeps every stored run
+    dynamics = _departures(asdict(reading.dynamics), asdict(DynamicsConfig()))
+    dynamics.pop("step_metric", None)
+    dom = reading.domain(domain)
+    blob = {
+        "code": code_version(),
+        "approach": spec.name,
+        "domain": dom.name,
+        "map": _domain_digest(dom),
+        "seed": int(seed),
+        "runs": params.runs,
+        "episodes": params.episodes,
+        "window": params.averaged_episodes,
+        "parameters": asdict(params),
+        "dynamics": dynamics,
+        "options": None
+        if spec.options is None
+        else [
+            spec.options,
+            _departures(asdict(reading.options(spec.options)), asdict(spec.default_options)),
+        ],
+    }
+    text = json.dumps(blob, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# ------------------------------------------------------------------------------- the runs store
+
+
+class _RunStore:
+    """``runs.csv``: the stored runs, what is complete, and atomic rewrites in grid order."""
+
+    def __init__(self, path: Path, order: Sequence[str], runs: int) -> None:
+        self.path = path
+        self.rank = {key: i for i, key in enumerate(order)}
+        self.frame = _read_runs(path)
+        # A key whose rows do not make a whole cell (a hand-edited file) is run again.
+        counts = self.frame.groupby("run_key", sort=False)["run"].nunique()
+        mine = [k for k in counts.index if k in self.rank]
+        broken = {k for k in mine if counts[k] != runs}
+        if broken:
+            self.frame = self.frame[~self.frame["run_key"].isin(broken)]
+        self.complete = {k for k in mine if k not in broken}
+        self.new: list[pd.DataFrame] = []
+        self.dirty = bool(broken)
+
+    def add(self, rows: pd.DataFrame) -> None:
+        self.new.append(rows)
+        self.complete.add(str(rows["run_key"].iloc[0]))
+        self.dirty = True
+
+    def flush(self) -> None:
+        """Write every stored row, the grid's cells first in the grid's order, then runs of
+        other grids in their stored order; nothing if nothing changed."""
+        if not self.dirty:
+            return
+        frame = pd.concat([self.frame, *self.new], ignore_index=True)
+        first = {k: i for i, k in enumerate(dict.fromkeys(frame["run_key"]))}
+        rank = frame["run_key"].map(lambda k: self.rank.get(k, len(self.rank) + first[k]))
+        frame = frame.assign(_rank=rank).sort_values(["_rank", "run"], kind="mergesort")
+        self.frame = frame.drop(columns="_rank").reset_index(drop=True)
+        self.new = []
+        write_csv_atomic(self.frame, self.path)
+        self.dirty = False
+
+
+def _read_runs(path: Path) -> pd.DataFrame:
+    if not path.exists():
+        return pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in RUN_COLUMNS})
+    try:
+        head = pd.read_csv(path, nrows=0)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{path}: not a sweep's runs file ({exc})") from None
+    if tuple(head.columns) != RUN_COLUMNS:
+        raise SweepError(
+            f"{path}: not a sweep's runs file (its columns are {', '.join(head.columns)}); "
+            "choose another --out folder"
+        )
+    # the keys as text (a key of digits only is not a number) and every measure as a float,
+    # so that the summary of a file does not depend on which rows it holds
+    return pd.read_csv(
+        path,
+        dtype={c: _dtype(c) for c in RUN_COLUMNS},
+        keep_default_na=False,
+        na_values=[""],
+    )
+
+
+def _dtype(column: str) -> Any:
+    if column in _TEXT_COLUMNS:
+        return str
+    return "int64" if column in _INT_COLUMNS else "float64"
+
+
+def _rows(key: str, rid: str, results: list[RunSummary]) -> pd.DataFrame:
+    rows = [
+        {
+            "run_key": key,
+            "reading_id": rid,
+            "domain": r.domain,
+            "approach": r.approach,
+            "run": r.run,
+            "seed": r.seed,
+            "reward": r.reward,
+            "collision_fraction": r.collision_fraction,
+            "steps_max": r.extras["steps_max"],
+            "steps_mean": r.extras["steps_mean"],
+            "arrived_fraction": r.arrived_fraction,
+            "states": r.states,
+            "actions": r.actions,
+            "q_values": r.q_values,
+        }
+        for r in sorted(results, key=lambda r: r.run)
+    ]
+    return pd.DataFrame(rows, columns=list(RUN_COLUMNS))
+
+
+# ------------------------------------------------------------------------------ where it runs
+
+
+def _execute_checked(index: int, task: Task, version: str) -> tuple[int, RunSummary]:
+    """Run one task in a worker process; refuse if the worker loaded other code than the
+    process that computed the run keys (a file edited meanwhile, a cluster node with another
+    checkout), whose numbers would be stored under the wrong key."""
+    mine = code_version()
+    if mine != version:
+        raise SweepError(
+            f"a worker runs code version {mine}, the sweep {version}: the package's sources "
+            "changed during the sweep or differ between machines; run the sweep again"
+        )
+    return index, execute(task)
+
+
+def _cost_hint(task: Task) -> float:
+    return get_spec(task.approach).cost(load_domain(task.domain).n_cells)
+
+
+def _results(
+    tasks: Sequence[Task], jobs: int, dask: str | None
+) -> Iterator[tuple[int, RunSummary]]:
+    """(task index, result) as the runs finish, in this process, on ``jobs`` processes or on
+    Dask; the numbers are the same wherever a run runs (they depend on its seed only)."""
+    # The longest runs first (JSAL on the large maps), so that no worker ends alone.
+    order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
+    if dask is not None:
+        yield from _dask_results(tasks, order, jobs, dask)
+    elif jobs == 1 or len(tasks) <= 1:
+        for i, t in enumerate(tasks):
+            yield i, execute(t)
+    else:
+        import joblib  # type: ignore[import-untyped]
+
+        # loky keeps its worker processes between calls, so each compiles (or loads from
+        # Numba's cache) the loops once; results come back as they finish
+        parallel = joblib.Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered")
+        version = code_version()
+        yield from parallel(joblib.delayed(_execute_checked)(i, tasks[i], version) for i in order)
+
+
+def _dask_results(
+    tasks: Sequence[Task], order: Sequence[int], jobs: int, address: str
+) -> Iterator[tuple[int, RunSummary]]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError(
+            "--dask needs Dask: pip install 'coordlearn[cluster]' (dask and distributed)"
+        ) from None
+    cluster = None
+    if address == "local":
+        cluster = LocalCluster(
+            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    try:
+        version = code_version()
+        futures = [
+            client.submit(_execute_checked, i, tasks[i], version, pure=False, priority=-rank)
+            for rank, i in enumerate(order)
+        ]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _check_dask(dask: str | None) -> None:
+    if dask is None or dask == "local":
+        return
+    if not isinstance(dask, str) or ":" not in dask:
+        raise SweepError(
+            f"--dask takes local or a scheduler's address such as tcp://host:8786, got {dask!r}"
+        )
+
+
+# ---------------------------------------------------------------------------------- the sweep
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes:
+        out: the output folder.
+        readings, reading_ids: the grid's readings and their ids, in grid order.
+        cells: reading x domain x approach cells.
+        distinct: the distinct run keys among them (cells sharing runs count once).
+        reused: run keys that were already stored; ``ran`` = those run now.
+        executed: runs executed by this call.
+        complete: every cell is stored (False when ``limit`` stopped the sweep early);
+            ``readings.csv`` and ``summary.csv`` are written only then.
+        summary: the rows of ``summary.csv`` (None when not complete).
+        paths: the files written.
+    """
+
+    out: Path
+    readings: tuple[Reading, ...]
+    reading_ids: tuple[str, ...]
+    cells: int
+    distinct: int
+    reused: int
+    ran: int
+    executed: int
+    complete: bool
+    summary: pd.DataFrame | None
+    paths: tuple[Path, ...]
+
+
+def run_sweep(
+    grid: Grid,
+    out: str | Path,
+    jobs: int = 1,
+    dask: str | None = None,
+    progress: bool = True,
+    *,
+    limit: int | None = None,
+) -> SweepResult:
+    """Run every (reading, domain, approach) cell of ``grid`` that ``out/runs.csv`` lacks,
+    then write ``readings.csv`` and ``summary.csv``.
+
+    Args:
+        grid: the sweep (:func:`load_grid`).
+        out: the output folder; its ``runs.csv`` is reused (a sweep resumes).
+        jobs: worker processes (joblib), or Dask workers with ``dask="local"``.
+        dask: None (this machine), ``"local"`` (a local Dask cluster of ``jobs`` worker
+            processes) or a scheduler's address (``tcp://host:8786``).
+        progress: show a progress bar on stderr.
+        limit: run at most this many missing cells (distinct run keys), then stop without
+            writing the summary (for tests and for spreading a sweep over sessions).
+    """
+    if jobs < 1:
+        raise SweepError(f"jobs must be at least 1, got {jobs}")
+    _check_dask(dask)
+    folder = check_writable(out)
+    readings = grid.readings()
+    ids = [reading_id(r) for r in readings]
+    params = grid.params
+    cells = [
+        (ri, d, a) for ri in range(len(readings)) for d in grid.domains for a in grid.approaches
+    ]
+    keys = [run_key(readings[ri], d, a, params, grid.seed) for ri, d, a in cells]
+    order = list(dict.fromkeys(keys))
+    store = _RunStore(folder / "runs.csv", order, grid.runs)
+    first: dict[str, tuple[int, str, str]] = {}  # the first cell (and reading) of each key
+    for cell, k in zip(cells, keys):
+        first.setdefault(k, cell)
+    missing = [k for k in order if k not in store.complete]
+    reused = len(order) - len(missing)
+    todo = missing if limit is None else missing[: max(limit, 0)]
+    tasks: list[Task] = []
+    task_keys: list[str] = []
+    for k in todo:
+        ri, d, a = first[k]
+        for t in make_tasks([d], [a], readings[ri], params, grid.seed, 0, grid.episodes):
+            tasks.append(t)
+            task_keys.append(k)
+
+    pending: dict[str, list[RunSummary]] = {}
+    executed = 0
+    bar = tqdm(
+        total=len(tasks),
+        desc="sweep",
+        unit="run",
+        file=sys.stderr,
+        dynamic_ncols=True,
+        disable=not progress,
+    )
+    last = time.monotonic()
+    try:
+        for i, result in _results(tasks, jobs, dask):
+            k = task_keys[i]
+            executed += 1
+            ri, d, a = first[k]
+            bar.set_postfix_str(f"reading {ri + 1}/{len(readings)} {d} {a}", refresh=False)
+            bar.update()
+            pending.setdefault(k, []).append(result)
+            if len(pending[k]) == grid.runs:
+                store.add(_rows(k, ids[ri], pending.pop(k)))
+                if time.monotonic() - last >= _FLUSH_SECONDS:
+                    store.flush()
+                    last = time.monotonic()
+    finally:
+        bar.close()
+        store.flush()  # every finished cell, even when the sweep was interrupted
+
+    complete = len(todo) == len(missing)
+    summary = None
+    paths: list[Path] = [store.path] if store.path.exists() else []
+    if complete:
+        # from the stored (rounded) rows, never from the runs in memory: a resumed sweep
+        # then writes the same bytes as one run in one go
+        stored = _read_runs(store.path)
+        summary = _summary(stored, readings, ids, cells, keys)
+        table = pd.DataFrame(
+            [{"reading_id": rid, "name": r.name, **r.fields()} for r, rid in zip(readings, ids)]
+        )
+        write_csv_atomic(table, folder / "readings.csv")
+        write_csv_atomic(summary, folder / "summary.csv")
+        paths += [folder / "readings.csv", folder / "summary.csv"]
+    return SweepResult(
+        folder,
+        tuple(readings),
+        tuple(ids),
+        len(cells),
+        len(order),
+        reused,
+        len(todo),
+        executed,
+        complete,
+        summary,
+        tuple(paths),
+    )
+
+
+def _summary(
+    stored: pd.DataFrame,
+    readings: Sequence[Reading],
+    ids: Sequence[str],
+    cells: Sequence[tuple[int, str, str]],
+    keys: Sequence[str],
+) -> pd.DataFrame:
+    """One row per cell: the reading's id and the columns of Tables II and III, Step from
+    the reading's own metric (``steps_max`` or ``steps_mean`` of the stored runs)."""
+    by_key = {
+        str(k): g.sort_values("run", kind="mergesort")
+        for k, g in stored.groupby("run_key", sort=False)
+    }
+    # Each (runs, Step metric) is summarised once, all in one call: many readings share runs.
+    units: dict[tuple[str, str], int] = {}
+    parts = []
+    for (ri, _, _), k in zip(cells, keys):
+        metric = readings[ri].dynamics.step_metric
+        if (k, metric) in units:
+            continue
+        units[k, metric] = len(units)
+        g = by_key[k]
+        parts.append(
+            pd.DataFrame(
+                {
+                    "domain": str(units[k, metric]),  # one group per unit
+                    "approach": g["approach"].to_numpy(),
+                    "states": g["states"].to_numpy(),
+                    "q_values": g["q_values"].to_numpy(),
+                    "reward": g["reward"].to_numpy(),
+                    "collision_fraction": g["collision_fraction"].to_numpy(),
+                    "steps": g[f"steps_{metric}"].to_numpy(),
+                }
+            )
+        )
+    table = summarise_frame(pd.concat(parts, ignore_index=True)) if parts else None
+    rows = []
+    for (ri, d, _), k in zip(cells, keys):
+        assert table is not None
+        row = table.iloc[units[k, readings[ri].dynamics.step_metric]].to_dict()
+        row["domain"] = d
+        rows.append({"reading_id": ids[ri], **row})
+    return pd.DataFrame(rows, columns=["reading_id", *SUMMARY_COLUMNS])
+
+
+# ---------------------------------------------------------------------------- the command line
+
+
+def add_parser(sub: argparse._SubParsersAction[Any]) -> None:
+    """Add ``coordlearn sweep GRID.toml --out DIR [--jobs N] [--dask local|ADDRESS]``."""
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid of readings of the open points (the multiverse) and summarise it",
+    )
+    p.add_argument("grid", help="the grid file (TOML), e.g. data/sweep/example.toml")
+    p.add_argument(
+        "--out", required=True, help="output folder (its runs.csv is reused: a sweep resumes)"
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="worker processes, or Dask workers with --dask local (default 1)",
+    )
+    p.add_argument(
+        "--dask",
+        default=None,
+        metavar="local|ADDRESS",
+        help="run on Dask: a local cluster, or a scheduler's address (tcp://host:8786)",
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """``coordlearn sweep``: run the grid file ``args.grid`` into ``args.out``."""
+    grid = load_grid(args.grid)
+    if args.jobs < 1:
+        raise SweepError(f"--jobs must be at least 1, got {args.jobs}")
+    _check_dask(args.dask)
+    out = check_writable(args.out)
+    where = (
+        f"{args.jobs} job(s)"
+        if args.dask is None
+        else (f"a local Dask cluster of {args.jobs}" if args.dask == "local" else args.dask)
+    )
+    print(
+        f"coordlearn: sweep {grid.path}: {len(grid.readings())} reading(s) x "
+        f"{len(grid.domains)} domain(s) x {len(grid.approaches)} approach(es) x {grid.runs} "
+        f"runs x {grid.episodes} episodes, on {where}; writing to {out}",
+        file=sys.stderr,
+    )
+    try:
+        result = run_sweep(grid, out, args.jobs, args.dask)
+    except KeyboardInterrupt:
+        print(
+            f"coordlearn: interrupted; the finished cells are kept in {out / 'runs.csv'}, "
+            "and the same command resumes",
+            file=sys.stderr,
+        )
+        return 130
+    for path in result.paths:
+        print(f"wrote {path}", file=sys.stderr)
+    print(
+        f"{len(result.readings)} readings, {result.cells} cells ({result.distinct} distinct "
+        f"runs of {grid.runs}): {result.ran} run now ({result.executed} runs), "
+        f"{result.reused} reused; summary in {out / 'summary.csv'}"
+    )
+    return 0
+
+
+__all__ = [
+    "CODE_VERSION_ENV",
+    "Factor",
+    "GRID_KEYS",
+    "Grid",
+    "RUN_COLUMNS",
+    "SweepError",
+    "SweepResult",
+    "add_parser",
+    "code_version",
+    "latin_hypercube",
+    "load_grid",
+    "main",
+    "reading_id",
+    "run_key",
+    "run_sweep",
+]

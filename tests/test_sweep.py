@@ -1,0 +1,429 @@
+"""``coordlearn sweep``'s engine: grid files, sample designs, reading ids, the runs store
+(resume, sharing) and the same bytes wherever the runs run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from coordlearn.experiment import sweep
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
+from coordlearn.experiment.readings import IDENTIFIED, reading_from_row
+from coordlearn.experiment.sweep import SweepError, load_grid, reading_id, run_key, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "data" / "sweep" / "example.toml"
+OUTPUTS = ("runs.csv", "readings.csv", "summary.csv")
+
+# The small grid of the resume and determinism tests: 2 readings x HG x IL/JSAL, 3 x 300.
+SMALL = """
+domains = ["HG"]
+approaches = ["IL", "JSAL"]
+runs = 3
+episodes = 300
+window = 100
+seed = 7
+[factors]
+step_cap = [250, 1000]
+"""
+
+
+@pytest.fixture(scope="module", autouse=True)
+def pinned_code_version():
+    # Other files of the package may be edited while these tests run; the worker processes
+    # started later would then see another code version than this process (and refuse to
+    # run).  Pin it for the module, to this process's own hash of the sources.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(sweep.CODE_VERSION_ENV, sweep._source_digest())
+        yield
+
+
+def write(tmp_path: Path, text: str, name: str = "grid.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def grid_text(extra: str = "", factors: str = "", **keys: str) -> str:
+    base = {
+        "domains": '["HG", "SUNY"]',
+        "approaches": '["IL", "JSAL"]',
+        "runs": "3",
+        "episodes": "300",
+    }
+    base.update(keys)
+    lines = [f"{k} = {v}" for k, v in base.items() if v != "DROP"]
+    return "\n".join(lines) + "\n" + extra + ("\n[factors]\n" + factors if factors else "")
+
+
+def same_files(a: Path, b: Path) -> None:
+    for name in OUTPUTS:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+# ------------------------------------------------------------------------------ grid files
+
+
+def test_the_example_grid_crosses_its_two_factors():
+    grid = load_grid(EXAMPLE)
+    assert (grid.domains, grid.approaches) == (("HG", "TTG"), ("IL", "JSAL"))
+    assert (grid.runs, grid.episodes, grid.window, grid.seed) == (5, 1000, 500, 0)
+    readings = grid.readings()
+    assert [(r.dynamics.step_cap, r.dynamics.swap_is_collision) for r in readings] == [
+        (250, True),
+        (250, False),
+        (1000, True),
+        (1000, False),
+    ]
+    # everything else is the identified reading's
+    assert (
+        readings[3].replace(name="identified").fields()
+        == IDENTIFIED.replace(swap_is_collision=False).fields()
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "problem"),
+    [
+        (grid_text(colour="1"), "colour", "unknown key"),
+        (grid_text(domains="DROP"), "domains", "missing"),
+        (grid_text(domains="[]"), "domains", "non-empty list"),
+        (grid_text(domains='["HG", "XX"]'), "domains", "unknown domain 'XX'"),
+        (grid_text(domains='["HG", "hg"]'), "domains", "HG is listed twice"),
+        (grid_text(approaches='["IL", "FOO"]'), "approaches", "unknown approach 'FOO'"),
+        (grid_text(runs="1"), "runs", "at least 2"),
+        (grid_text(runs="true"), "runs", "at least 2"),
+        (grid_text(runs='"5"'), "runs", "at least 2"),
+        (grid_text(window="300"), "window", "below episodes"),
+        (grid_text(seed="-1"), "seed", ">= 0"),
+        (grid_text(base='"other"'), "base", "literal, identified"),
+        (grid_text(mode='"random"'), "mode", "grid, sample"),
+        (grid_text(mode='"sample"', size="2"), "sample_seed", "missing"),
+        (grid_text(size="2"), "size", 'only with mode = "sample"'),
+        (grid_text(factors="nonsense = [1]"), "factors.nonsense", "unknown open point"),
+        (grid_text(factors="step_cap = []"), "factors.step_cap", "non-empty list"),
+        (grid_text(factors="step_cap = 250"), "factors.step_cap", "non-empty list"),
+        (grid_text(factors='step_cap = ["a"]'), "factors.step_cap", "not a whole number"),
+        (grid_text(factors="step_cap = [2.5]"), "factors.step_cap", "not a whole number"),
+        (grid_text(factors="swap_is_collision = [1]"), "factors.swap_is_collision", "boolean"),
+        (grid_text(factors="step_cap = [0]"), "factors.step_cap", "rejected"),
+        (
+            grid_text(factors='collision_update = ["sideways"]'),
+            "factors.collision_update",
+            "rejected",
+        ),
+        (grid_text(factors='"idl.decay" = ["fast"]'), "factors.idl.decay", "rejected"),
+        (grid_text(factors="step_cap = [250, 250]"), "factors.step_cap", "listed twice"),
+        (
+            grid_text(factors='step_cap = [250]\n"environment.step_cap" = [500]'),
+            "factors.environment.step_cap",
+            "same open point as factors.step_cap",
+        ),
+        (
+            grid_text(factors='"robot_cells.SUNY" = [[[0, 0], [0, 1]]]'),
+            "factors.robot_cells.SUNY",
+            "not a free cell",
+        ),
+        (
+            grid_text(factors='"robot_cells.SUNY" = [[[1, 2], [1, 2]]]'),
+            "factors.robot_cells.SUNY",
+            "same cell",
+        ),
+        (
+            grid_text(factors='"robot_cells.SUNY" = [[1, 2]]'),
+            "factors.robot_cells.SUNY",
+            "not a pair",
+        ),
+        (
+            grid_text(factors='"robot_cells.CIT" = [[[10, 10], [11, 0]]]'),
+            "factors.robot_cells.CIT",
+            "not among the grid's domains",
+        ),
+        (
+            grid_text(mode='"sample"', size="3", sample_seed="0", factors="step_cap = [250, 500]"),
+            "size",
+            "more than the 2 readings",
+        ),
+    ],
+)
+def test_each_bad_grid_gives_one_clear_error(tmp_path, text, key, problem):
+    path = write(tmp_path, text)
+    with pytest.raises(SweepError) as err:
+        load_grid(path)
+    message = str(err.value)
+    assert isinstance(err.value, ValueError)
+    assert message.startswith(f"{path}: {key}: "), message
+    assert problem in message and "\n" not in message
+
+
+def test_unreadable_files_give_one_clear_error(tmp_path):
+    with pytest.raises(SweepError, match="no such grid file"):
+        load_grid(tmp_path / "missing.toml")
+    with pytest.raises(SweepError, match="not valid TOML"):
+        load_grid(write(tmp_path, "domains = [HG"))
+
+
+def test_factor_names_plain_grouped_nested_and_declared_values(tmp_path):
+    plain = load_grid(write(tmp_path, grid_text(factors='decay = ["gamma_times_lambda"]'), "a"))
+    quoted = load_grid(
+        write(tmp_path, grid_text(factors='"idl.decay" = ["gamma_times_lambda"]'), "b")
+    )
+    nested = load_grid(
+        write(tmp_path, grid_text(factors='idl.decay = ["gamma_times_lambda"]'), "c")
+    )
+    assert plain.factors[0].name == quoted.factors[0].name == nested.factors[0].name == "idl.decay"
+    assert plain.readings()[0].fields() == nested.readings()[0].fields()
+    declared = load_grid(write(tmp_path, grid_text(factors='initial_q = "values"'), "d"))
+    assert len(declared.readings()) == 9 and declared.factors[0].values[0] == 0.0
+
+
+def test_robot_cells_factors_move_the_robots_of_that_domain_only(tmp_path):
+    text = grid_text(factors='"robot_cells.SUNY" = [[[1, 2], [7, 2]], [[3, 2], [8, 4]]]')
+    readings = load_grid(write(tmp_path, text)).readings()
+    second = readings[1].domain("SUNY")
+    assert second.starts == (second.cell(3, 2), second.cell(8, 4))
+    assert readings[1].robot_cells["PTG"] == IDENTIFIED.robot_cells["PTG"]
+    # the first pair is the identified reading's own: the same reading, the same runs
+    assert reading_id(readings[0]) == reading_id(IDENTIFIED)
+    params = load_grid(write(tmp_path, text)).params
+    hg = [run_key(r, "HG", "IL", params, 0) for r in readings]
+    suny = [run_key(r, "SUNY", "IL", params, 0) for r in readings]
+    assert hg[0] == hg[1] and suny[0] != suny[1]
+
+
+# ---------------------------------------------------------------------------- sample designs
+
+
+def test_a_sample_balances_every_factors_levels_and_has_distinct_readings(tmp_path):
+    factors = (
+        "step_cap = [250, 500, 1000]\ninitial_q = [0, 2, 4, 5]\nswap_is_collision = [true, false]"
+    )
+    text = grid_text('mode = "sample"\nsize = 10\nsample_seed = 3', factors)
+    grid = load_grid(write(tmp_path, text))
+    readings = grid.readings()
+    assert len(readings) == 10 and len({reading_id(r) for r in readings}) == 10
+    for factor, get in [
+        (3, lambda r: r.dynamics.step_cap),
+        (4, lambda r: r.dynamics.initial_q),
+        (2, lambda r: r.dynamics.swap_is_collision),
+    ]:
+        counts = Counter(get(r) for r in readings)
+        assert len(counts) == factor
+        assert set(counts.values()) <= {10 // factor, math.ceil(10 / factor)}
+    # seeded: the same file draws the same sample, another seed another one
+    assert [r.fields() for r in load_grid(write(tmp_path, text)).readings()] == [
+        r.fields() for r in readings
+    ]
+    other = load_grid(write(tmp_path, text.replace("sample_seed = 3", "sample_seed = 4")))
+    assert [r.fields() for r in other.readings()] != [r.fields() for r in readings]
+
+
+def test_a_full_size_latin_hypercube_is_the_whole_grid():
+    design = sweep.latin_hypercube([2, 3, 2], 12, seed=0)
+    assert sorted(map(tuple, design.tolist())) == sorted(np.ndindex(2, 3, 2))
+    big = sweep.latin_hypercube([5, 7], 30, seed=1)
+    for j, n in enumerate((5, 7)):
+        assert set(Counter(big[:, j].tolist()).values()) <= {30 // n, -(-30 // n)}
+
+
+# -------------------------------------------------------------------------------- reading ids
+
+
+def test_reading_ids_are_stable_hashes_of_the_fields_only(tmp_path):
+    reading = IDENTIFIED.replace(step_cap=250, **{"idl.decay": "gamma_times_lambda"})
+    rid = reading_id(reading)
+    assert len(rid) == 12 and int(rid, 16) >= 0
+    assert reading_id(reading.replace(name="another name")) == rid
+    assert reading_id(IDENTIFIED) != rid
+    code = (
+        "from coordlearn.experiment.readings import IDENTIFIED as I\n"
+        "from coordlearn.experiment.sweep import reading_id\n"
+        "print(reading_id(I.replace(step_cap='250', **{'idl.decay': 'gamma_times_lambda'})))"
+    )
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert other.returncode == 0, other.stderr
+    assert other.stdout.strip() == rid
+
+
+# --------------------------------------------------------------------- runs store and resume
+
+
+@pytest.fixture(scope="module")
+def small_grid(tmp_path_factory):
+    return load_grid(write(tmp_path_factory.mktemp("grid"), SMALL))
+
+
+@pytest.fixture(scope="module")
+def one_go(small_grid, tmp_path_factory):
+    out = tmp_path_factory.mktemp("one-go")
+    result = run_sweep(small_grid, out, progress=False)
+    return out, result
+
+
+def test_one_go_writes_the_three_tables(one_go, small_grid):
+    out, result = one_go
+    assert result.complete and result.executed == 12 and (result.ran, result.reused) == (4, 0)
+    runs = pd.read_csv(out / "runs.csv")
+    assert tuple(runs.columns) == sweep.RUN_COLUMNS and len(runs) == 12
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS]
+    ids = [reading_id(r) for r in small_grid.readings()]
+    assert list(summary["reading_id"]) == [ids[0], ids[0], ids[1], ids[1]]
+    assert list(summary["approach"]) == ["IL", "JSAL", "IL", "JSAL"]
+    # Step is the reading's own metric (the identified reading's mean) of the stored runs
+    first = runs[runs["run_key"] == runs["run_key"].iloc[0]]
+    assert summary["steps"].iloc[0] == pytest.approx(first["steps_mean"].mean(), rel=1e-5)
+    table = pd.read_csv(out / "readings.csv")
+    assert list(table["reading_id"]) == ids
+    back = [reading_from_row(row) for row in table.to_dict("records")]
+    assert [reading_id(r) for r in back] == ids  # readings.csv gives the readings back
+
+
+def test_a_resumed_sweep_writes_the_same_bytes_and_recomputes_nothing(
+    one_go, small_grid, tmp_path, monkeypatch
+):
+    calls = []
+    real = sweep.execute
+
+    def counting(task):
+        calls.append((task.domain, task.approach, task.reading.dynamics.step_cap, task.run))
+        return real(task)
+
+    monkeypatch.setattr(sweep, "execute", counting)
+    first = run_sweep(small_grid, tmp_path, progress=False, limit=1)
+    assert not first.complete and first.executed == 3 and first.summary is None
+    assert not (tmp_path / "summary.csv").exists()
+    assert len(pd.read_csv(tmp_path / "runs.csv")) == 3
+    rest = run_sweep(small_grid, tmp_path, progress=False)
+    assert rest.complete and (rest.reused, rest.ran, rest.executed) == (1, 3, 9)
+    assert len(calls) == 12 and len(set(calls)) == 12  # no run was computed twice
+    same_files(one_go[0], tmp_path)
+    again = run_sweep(small_grid, tmp_path, progress=False)
+    assert again.executed == 0 and len(calls) == 12
+    same_files(one_go[0], tmp_path)
+
+
+def test_an_interrupted_sweep_keeps_its_finished_cells(one_go, small_grid, tmp_path, monkeypatch):
+    calls = []
+    real = sweep.execute
+
+    def failing(task):
+        if len(calls) == 7:  # in the third cell
+            raise RuntimeError("interrupted")
+        calls.append(task)
+        return real(task)
+
+    monkeypatch.setattr(sweep, "execute", failing)
+    with pytest.raises(RuntimeError, match="interrupted"):
+        run_sweep(small_grid, tmp_path, progress=False)
+    assert len(pd.read_csv(tmp_path / "runs.csv")) == 6  # the two finished cells
+    monkeypatch.setattr(sweep, "execute", real)
+    rest = run_sweep(small_grid, tmp_path, progress=False)
+    assert (rest.reused, rest.executed) == (2, 6)
+    same_files(one_go[0], tmp_path)
+
+
+def test_an_extended_grid_runs_only_its_new_cells(one_go, small_grid, tmp_path):
+    smaller = load_grid(write(tmp_path, SMALL.replace("[250, 1000]", "[1000]"), "small.toml"))
+    out = tmp_path / "out"
+    assert run_sweep(smaller, out, progress=False).executed == 6
+    bigger = run_sweep(small_grid, out, progress=False)
+    assert (bigger.reused, bigger.executed) == (2, 6)
+    same_files(one_go[0], out)
+
+
+def test_readings_that_differ_only_in_idl_options_or_the_metric_share_runs(tmp_path):
+    text = SMALL.replace(
+        "step_cap = [250, 1000]",
+        '"idl.decay" = ["gamma_pow_lambda", "gamma_times_lambda"]\nstep_metric = ["max", "mean"]',
+    )
+    grid = load_grid(write(tmp_path, text))
+    result = run_sweep(grid, tmp_path / "out", progress=False)
+    assert (result.cells, result.distinct, result.executed) == (8, 2, 6)
+    summary = result.summary
+    assert summary is not None and len(summary) == 8
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    il = runs[runs["approach"] == "IL"]
+    by_metric = summary[summary["approach"] == "IL"].set_index("reading_id")["steps"]
+    for r in grid.readings():
+        metric = r.dynamics.step_metric
+        assert by_metric[reading_id(r)] == pytest.approx(il[f"steps_{metric}"].mean(), rel=1e-5)
+    # IDL reads its options, so there they make other runs; the baselines' keys are equal
+    a, b = grid.readings()[0], grid.readings()[2]
+    assert a.options("idl") != b.options("idl")
+    assert run_key(a, "HG", "IL", grid.params, 7) == run_key(b, "HG", "IL", grid.params, 7)
+    assert run_key(a, "HG", "IDL", grid.params, 7) != run_key(b, "HG", "IDL", grid.params, 7)
+
+
+def test_a_foreign_runs_file_is_refused(small_grid, tmp_path):
+    (tmp_path / "runs.csv").write_text("key,candidate\nx,y\n")
+    with pytest.raises(SweepError, match="not a sweep's runs file"):
+        run_sweep(small_grid, tmp_path, progress=False)
+
+
+def test_a_worker_with_other_code_refuses_to_run(small_grid):
+    task = make_tasks(["HG"], ["IL"], IDENTIFIED, small_grid.params, 0, 0, 300)[0]
+    with pytest.raises(SweepError, match="code version"):
+        sweep._execute_checked(0, task, "not-this-code")
+
+
+# ------------------------------------------------------------------- where it runs, same bytes
+
+
+@pytest.mark.parametrize(("jobs", "dask"), [(2, None), (2, "local")])
+def test_the_same_bytes_on_workers_and_on_dask(one_go, small_grid, tmp_path, jobs, dask):
+    result = run_sweep(small_grid, tmp_path, jobs=jobs, dask=dask, progress=False)
+    assert result.executed == 12
+    same_files(one_go[0], tmp_path)
+
+
+# ------------------------------------------------------------------------------ command line
+
+
+def test_the_sweep_subcommand(small_grid, tmp_path, capsys):
+    parser = argparse.ArgumentParser(prog="coordlearn")
+    sweep.add_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["sweep", str(small_grid.path), "--out", str(tmp_path / "o")])
+    assert (args.jobs, args.dask) == (1, None)
+    assert sweep.main(args) == 0
+    captured = capsys.readouterr()
+    assert "writing to" in captured.err and str(tmp_path / "o") in captured.err
+    assert captured.out.count("\n") == 1 and "2 readings, 4 cells" in captured.out
+    bad = parser.parse_args(["sweep", str(small_grid.path), "--out", str(tmp_path), "--jobs", "0"])
+    with pytest.raises(SweepError, match="--jobs must be at least 1"):
+        sweep.main(bad)
+    bad = parser.parse_args(["sweep", str(small_grid.path), "--out", str(tmp_path), "--dask", "x"])
+    with pytest.raises(SweepError, match="--dask takes local or"):
+        sweep.main(bad)
+    assert json.loads(json.dumps(small_grid.readings()[0].fields()))  # plain JSON values
+
+
+def test_ids_and_keys_see_only_departures_from_the_literal_reading():
+    """A new open point is declared with the literal value as its default: readings that do
+    not set it keep their ids and their stored runs."""
+    import hashlib
+
+    from coordlearn.experiment.readings import LITERAL
+    from coordlearn.experiment.sweep import reading_id, run_key
+    from coordlearn.params import Parameters
+
+    assert reading_id(LITERAL) == hashlib.sha256(b"{}").hexdigest()[:12]
+    same = LITERAL.replace(action_noise=0.0, **{"idl.decay": "gamma_pow_lambda"})
+    assert reading_id(same) == reading_id(LITERAL)
+    params = Parameters(runs=3, episodes=300, averaged_episodes=100)
+    for approach in ("IL", "IDL"):
+        assert run_key(same, "HG", approach, params, 0) == run_key(
+            LITERAL, "HG", approach, params, 0
+        )
+    assert run_key(LITERAL.replace(action_noise=0.1), "HG", "IL", params, 0) != run_key(
+        LITERAL, "HG", "IL", params, 0
+    )
