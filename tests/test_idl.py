@@ -105,7 +105,15 @@ def test_counts(hg_run):
 
 
 @pytest.mark.parametrize(
-    "metric, radius", [("euclidean", 2.0), ("manhattan", 1.0), ("chebyshev", 1.0), ("path", 2.0)]
+    "metric, radius",
+    [
+        ("euclidean", 2.0),
+        ("manhattan", 1.0),
+        ("chebyshev", 1.0),
+        ("path", 2.0),
+        ("squared", 2.0),
+        ("neighbours", 2.0),
+    ],
 )
 def test_joint_states_lie_within_perception_distance(hg, metric, radius):
     tables = (
@@ -140,3 +148,22 @@ def test_episode_normalisation_equals_collision_when_collisions_end_episodes(hg)
     c = IDL().run(hg, PARAMS, go_on, seed=5)
     d = IDL(IDLOptions(normalise="episode")).run(hg, PARAMS, go_on, seed=5)
     assert not np.array_equal(c.independent_degree, d.independent_degree)
+
+
+def test_the_new_vision_metrics_mean_what_they_say(hg):
+    """``squared``: (dr^2 + dc^2) <= R, as Algorithm 3 writes the distance; ``neighbours``:
+    the 8 surrounding cells, whatever R is."""
+    sq, nb = vision_distances(hg, "squared"), vision_distances(hg, "neighbours")
+    a, diag, two = hg.cell(2, 1), hg.cell(1, 0), hg.cell(2, 3)
+    assert (sq[a, diag], sq[a, two]) == (2.0, 4.0)  # diagonal seen at R = 2, two steps not
+    assert nb[a, diag] == 0.0 and nb[a, two] == np.inf
+
+
+def test_a_new_qc_row_can_start_at_zero(hg):
+    """Most entries of a new Q_c row are never updated in a short run: they keep the value
+    the row started at, 0 with ``zero`` and the dynamics' +5 with ``initial``."""
+    short = PARAMS.replace(episodes=10, averaged_episodes=1)
+    for init, start in (("zero", 0.0), ("initial", IDENTIFIED.dynamics.initial_q)):
+        tables = IDL(IDLOptions(qc_init=init)).run(hg, short, IDENTIFIED.dynamics, seed=2).tables
+        rows = tables.qc[tables.present]
+        assert rows.size and (rows == start).mean() > 0.5, init

@@ -41,8 +41,8 @@ from coordlearn.params import check_choices
 
 DECAYS = ("gamma_pow_lambda", "gamma_times_lambda")
 NORMALISES = ("collision", "episode")
-VISION_METRICS = ("euclidean", "manhattan", "chebyshev", "path")
-QC_INITS = ("initial", "copy")
+VISION_METRICS = ("euclidean", "manhattan", "chebyshev", "path", "squared", "neighbours")
+QC_INITS = ("initial", "copy", "zero")
 TRAJECTORY_RESETS = ("episode", "never")
 CONFLICT_CELLS = ("current", "next")
 
@@ -58,10 +58,13 @@ class IDLOptions:
             ``collision`` (at every collision, as Algorithm 3 does) or ``episode`` (psi
             accumulates at collisions and is normalised at the episode's end, as the text says).
         vision_metric: the distance of "agent j is in vision" (Algorithm 2, line 6):
-            ``euclidean``, ``manhattan``, ``chebyshev`` (of the cells' (row, col)) or ``path``
-            (shortest path in moves on the map).
+            ``euclidean``, ``manhattan``, ``chebyshev`` (of the cells' (row, col)), ``path``
+            (shortest path in moves on the map, grid steps), ``squared`` (the squared
+            Euclidean distance that Algorithm 3 calls "the Euclidean distance", compared with
+            R) or ``neighbours`` (the other robot is in one of the 8 surrounding cells,
+            whatever R is).
         qc_init: a new Q_c row (Algorithm 2, line 8) starts at the dynamics' ``initial_q``
-            (``initial``) or as a copy of Q_i(s_i) (``copy``).
+            (``initial``), as a copy of Q_i(s_i) (``copy``) or at 0 (``zero``).
         trajectory_reset: trajectory_list is emptied at every episode start (``episode``) or
             only once, at the start of the run (``never``, Algorithm 2, line 1 read literally).
         conflict_cell: the conflicting state s_i(t) the diffusion centres on: the cell the
@@ -104,7 +107,11 @@ class IDLOptions:
         point="a new Q_c row starts at",
         wording="a new Q_c row starts {}",
         values=QC_INITS,
-        labels={"initial": "at the initial Q value", "copy": "as a copy of Q_i(s_i)"},
+        labels={
+            "initial": "at the initial Q value",
+            "copy": "as a copy of Q_i(s_i)",
+            "zero": "at 0",
+        },
         evidence="[paper] added at the first perception (Alg. 2, line 8); its value is a choice",
     )
     trajectory_reset: str = open_point(
@@ -174,7 +181,7 @@ class IDLSetup(NamedTuple):
     diffusion: np.ndarray  # (N, N) equation (11), :func:`diffusion_matrix`
     decay: float  # the trace decay of equation (12)
     normalise_episode: bool  # IDLOptions.normalise == "episode"
-    qc_copy: bool  # IDLOptions.qc_init == "copy"
+    qc_init: int  # IDLOptions.qc_init: 0 the initial Q value, 1 a copy of Q_i(s_i), 2 zero
     reset_trajectory: bool  # IDLOptions.trajectory_reset == "episode"
     conflict_next: bool  # IDLOptions.conflict_cell == "next"
 
@@ -210,6 +217,10 @@ def vision_distances(domain: Domain, metric: str) -> np.ndarray:
         return diff.sum(axis=2)
     if metric == "chebyshev":
         return diff.max(axis=2)
+    if metric == "squared":
+        return (diff**2).sum(axis=2)
+    if metric == "neighbours":  # seen in the 8 surrounding cells (and its own), whatever R is
+        return np.where(diff.max(axis=2) <= 1, 0.0, np.inf)
     raise ValueError(f"vision_metric must be one of {', '.join(VISION_METRICS)}, got {metric!r}")
 
 
@@ -261,7 +272,7 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
         diffusion,
         decay,
         normalise_episode,
-        qc_copy,
+        qc_init,
         reset_trajectory,
         conflict_next,
     ) = setup
@@ -289,9 +300,11 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
                     js[i] = s * n + pos[j]
                     if not present[i, js[i]]:  # lines 8-9
                         present[i, js[i]] = True
-                        if qc_copy:  # element by element: a row copy would allocate
+                        if qc_init == 1:  # element by element: a row copy would allocate
                             for a in range(4):
                                 qc[i, js[i], a] = q[i, s, a]
+                        elif qc_init == 2:
+                            qc[i, js[i]] = 0.0
                         else:
                             qc[i, js[i]] = k.initial_q
                     act[i] = epsilon_greedy(
@@ -374,7 +387,7 @@ class IDL(Approach):
             diffusion_matrix(ctx.domain),
             float(decay),
             o.normalise == "episode",
-            o.qc_init == "copy",
+            QC_INITS.index(o.qc_init),
             o.trajectory_reset == "episode",
             o.conflict_cell == "next",
         )
