@@ -76,6 +76,15 @@ latex:
 sphinx:
   local_extensions:
     paper_numbers: book/_ext
+  extra_extensions:
+    # MathJax 3 copied into the build (_static/mathjax/) and loaded from there instead of a
+    # CDN, so that the maths renders with no network.  The import name has hyphens, like the
+    # distribution's.  tests/test_book_browser.py checks the maths in a browser with no
+    # network.
+    - sphinx-mathjax-offline
+    # {prf:theorem}, {prf:proof}, ... and {exercise}/{solution} blocks.
+    - sphinx_proof
+    - sphinx_exercise
   config:
     # Figures, tables and equations carry the paper's numbers where they are the paper's
     # (Fig. 1, Table II, equation (6)), so Sphinx's automatic numbering is off; see

@@ -1,0 +1,588 @@
+"""The built book reads well in a browser with no network: every HTML page, opened in headless
+Chromium at a desktop width (1280 px), has its maths typeset by MathJax (served from the book
+itself), no broken internal link, no table or code block wider than the text column, every
+figure loaded, no JavaScript error, and needs nothing that is not in the build.
+
+The book is built once for the module, from a copy of its sources in a temporary folder
+(never the repository's own ``_build/``), with ``-W`` like ``make book`` and without
+re-running the experiments: the chapters read the committed ``data/results`` of the copy.
+Chromium runs with every host name but 127.0.0.1 unresolvable (``tests/browser.py``), so what
+passes here renders offline.
+
+Known overflows that only a chapter's content can fix are listed in ``KNOWN_OVERFLOWS``, one
+line of reason each: they do not fail the overflow test, and each is checked by an expected
+failure of its own, so that fixing one fails loudly until its entry is removed.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, NamedTuple
+from urllib.parse import unquote, urljoin, urlsplit
+
+import pytest
+
+from browser import INSTALL_HINT, Chromium, StaticServer, find_chromium
+
+ROOT = Path(__file__).resolve().parents[1]
+# What the build reads: the configuration, the chapters (and their local extension), the
+# committed results, and src/ for the chapters' literalinclude of the package's sources.
+BUILD_FILES = ("_config.yml", "_toc.yml", "references.bib")
+BUILD_FOLDERS = ("book", "data", "src")
+# Not needed by the book (trajectories.csv is not committed: the book reads transitions.csv).
+IGNORED = shutil.ignore_patterns("__pycache__", "_build", ".ipynb_checkpoints", "trajectories.csv")
+WIDTH = 1280  # px, a desktop browser window
+ANSI = re.compile(r"\x1b\[[0-9;]*m")  # Sphinx's colours, in the build's log
+# The root index.html of a Jupyter Book only redirects to the first chapter.
+REFRESH = re.compile(r'<meta http-equiv="refresh" content="\d+;\s*url=([^"]+)"', re.IGNORECASE)
+
+# Tables and code blocks wider than the text column because of a chapter's content, per page:
+# (id of the nearest element above it with an id, the start of its first line) -> what it is
+# and its longest line.  At a 1280 px window the text column is 688 px wide, about 77
+# characters of code; the chapters' code follows ruff's 100.  Only the chapters can fix these
+# (shorter lines, fewer columns); the test fails on any overflow not listed here.
+KNOWN_OVERFLOWS: dict[str, dict[tuple[str, str], str]] = {
+    "book/01_introduction.html": {
+        (
+            "how-to-run-and-how-to-read-the-book",
+            "HG: Two rooms joined by",
+        ): "printed output, 167 characters",
+        ("two-readings-of-the-paper", "- every Q value starts a"): "printed output, 92 characters",
+        ("summary-of-results", "from coordlearn.paper im"): "code cell, 94 characters",
+        ("summary-of-results", "import textwrap"): "code cell, 102 characters",
+    },
+    "book/02_mdps.html": {
+        (
+            "solving-the-example-value-iteration",
+            "Q_star, V_star, sweeps =",
+        ): "code cell, 78 characters",
+    },
+    "book/03_dec_mdps.html": {
+        ("the-robot-navigation-domains", "def sizes(domains):"): "code cell, 78 characters",
+        ("state-and-q-value-counts", "domain N IL states (pape"): "table, 10 columns (741 px)",
+    },
+    "book/04_independence.html": {
+        ("a-numerical-check", "holds = check_many(1000,"): "code cell, 80 characters",
+    },
+    "book/05_approaches.html": {
+        (
+            "one-interface-one-module-per-approach",
+            'hg = IDENTIFIED.domain("',
+        ): "code cell, 88 characters",
+        (
+            "cl-coordinated-learning-a-reconstruction",
+            "offline = Parameters().r",
+        ): "code cell, 92 characters",
+        (
+            "algorithms-2-and-3-beside-the-code",
+            "def idl_loop(world, k, s",
+        ): "idl.py's source (literalinclude), 100 characters",
+        (
+            "algorithms-2-and-3-beside-the-code",
+            "def adjust_degrees(confl",
+        ): "idl.py's source (literalinclude), 88 characters",
+        (
+            "algorithms-2-and-3-beside-the-code",
+            "def normalise_xi(psi, xi",
+        ): "idl.py's source (literalinclude), 86 characters",
+        (
+            "algorithms-2-and-3-beside-the-code",
+            'choices = {"decay": idl.',
+        ): "code cell, 83 characters",
+        ("how-q-i-and-q-c-relate-fig-3", "learner = idl.IDL()"): "code cell, 82 characters",
+        (
+            "how-q-i-and-q-c-relate-fig-3",
+            "robot 1: 74 joint states",
+        ): "printed output, 80 characters",
+        ("how-q-i-and-q-c-relate-fig-3", "fig = plotting.plot_q_re"): "code cell, 87 characters",
+        (
+            "the-two-readings-and-a-baseline-switch-that-was-checked",
+            'described = {"literal":',
+        ): "code cell, 96 characters",
+    },
+    "book/06_small_domains.html": {
+        (
+            "small-domains-table-ii-and-figs-5-to-7",
+            "import numpy as np",
+        ): "code cell, 97 characters",
+        (
+            "small-domains-table-ii-and-figs-5-to-7",
+            "- every Q value starts a",
+        ): "printed output, 92 characters",
+        ("table-ii", "def counts_table(domains"): "code cell, 80 characters",
+        ("table-ii", 'CI = {"reward": "reward_'): "code cell, 93 characters",
+        ("table-ii", "claims = evaluate_claims"): "code cell, 104 characters",
+        ("table-ii", "runs = {r: pd.read_csv(r"): "code cell, 88 characters",
+        ("table-ii", "literal: HG IL Step 254."): "printed output, 106 characters",
+        ("fig-5-a-to-c-learning-curves", "reading domain approach"): "table, 9 columns (694 px)",
+        ("fig-5-a-to-c-learning-curves", 'c = curves5.set_index(["'): "code cell, 92 characters",
+        (
+            "fig-5-a-to-c-learning-curves",
+            "literal HG: episode 500",
+        ): "printed output, 123 characters",
+        (
+            "fig-6-transitions-near-hg-s-doorway",
+            'for name, table in (("id',
+        ): "code cell, 100 characters",
+        (
+            "fig-6-transitions-near-hg-s-doorway",
+            "identified: collisions i",
+        ): "printed output, 109 characters",
+    },
+    "book/07_large_domains.html": {
+        ("large-domains-table-iii-and-fig-5-d", "import pandas as pd"): "code cell, 97 characters",
+        (
+            "what-differs-from-the-paper-s-maps",
+            "- CIT: the robots start",
+        ): "printed output, 90 characters",
+        ("what-differs-from-the-paper-s-maps", "def cells_table():"): "code cell, 92 characters",
+        (
+            "what-differs-from-the-paper-s-maps",
+            "moved = [IDENTIFIED.doma",
+        ): "code cell, 78 characters",
+        ("table-iii", "def counts_table(domains"): "code cell, 80 characters",
+        ("table-iii", 'CI = {"reward": "reward_'): "code cell, 93 characters",
+        ("table-iii", "claims = evaluate_claims"): "code cell, 104 characters",
+        ("table-iii", "for reading in READING_N"): "code cell, 95 characters",
+        ("table-iii", "literal: best reward per"): "printed output, 154 characters",
+        ("fig-5-d-cmu", "reading domain approach"): "table, 9 columns (725 px)",
+        ("fig-5-d-cmu", "c = curves5d.set_index(["): "code cell, 93 characters",
+        ("fig-5-d-cmu", "literal: JSAL at episode"): "printed output, 119 characters",
+    },
+    "book/08_report.html": {
+        ("reproduction-report", "import textwrap"): "code cell, 81 characters",
+        (
+            "the-open-points-and-the-decisions-taken",
+            'best_name = CAND["identi',
+        ): "code cell, 93 characters",
+        ("the-identification-study", "doc = identify.__doc__"): "code cell, 85 characters",
+        ("the-identification-study", "**Score.**  For each of"): "printed output, 93 characters",
+        ("the-identification-study", "second = [n for n in rea"): "code cell, 99 characters",
+        ("the-identification-study", "ranked = readings.sort_v"): "code cell, 98 characters",
+        ("the-identification-study", 'table_b = ranked[["candi'): "code cell, 83 characters",
+        ("the-identification-study", "near = identify.near_bes"): "code cell, 95 characters",
+        ("the-identification-study", 'for name in ("q_lambda",'): "code cell, 92 characters",
+        ("the-identification-study", "z = identify.row_z(rows,"): "code cell, 78 characters",
+        ("the-identification-study", "for label, cand in CAND."): "code cell, 89 characters",
+        ("the-identification-study", "long = rows.melt(id_vars"): "code cell, 100 characters",
+        ("the-identification-study", "def fmt_pair(pair):"): "code cell, 96 characters",
+        ("the-identification-study", 'suny = cells[cells["doma'): "code cell, 120 characters",
+        (
+            "the-claims-of-section-v-checked-by-code",
+            "claims = compare.claims_",
+        ): "code cell, 84 characters",
+        (
+            "the-claims-of-section-v-checked-by-code",
+            "counts = compare.claim_c",
+        ): "code cell, 107 characters",
+        (
+            "the-claims-of-section-v-checked-by-code",
+            'why = claims[["claim", "',
+        ): "code cell, 81 characters",
+        (
+            "the-claims-of-section-v-checked-by-code",
+            'numbers = claims[["claim',
+        ): "code cell, 86 characters",
+        ("known-discrepancies", "n_cells = {d: load_domai"): "code cell, 80 characters",
+        ("known-discrepancies", 'ratio = joint["identifie'): "code cell, 100 characters",
+        ("known-discrepancies", "def arrived(reading, dom"): "code cell, 94 characters",
+        ("known-discrepancies", 'low = arrive[arrive["IL'): "code cell, 94 characters",
+        ("known-discrepancies", "js = pd.DataFrame([{"): "code cell, 112 characters",
+        ("known-discrepancies", 'shorter = js[js["identif'): "code cell, 95 characters",
+    },
+    "book/09_environments.html": {
+        (
+            "one-environment-per-domain",
+            "('coordlearn/HG-v0', 'co",
+        ): "printed output, 188 characters",
+        ("one-step", 'plan = ["N", "S", "S", ('): "code cell, 92 characters",
+        (
+            "independent-learners-in-a-few-lines",
+            "ALPHA, GAMMA, EPSILON, Q",
+        ): "code cell, 86 characters",
+        (
+            "the-same-learning-curve-as-the-package-s-il",
+            "RUNS, EPISODES, BIN = 10",
+        ): "code cell, 94 characters",
+        (
+            "the-same-learning-curve-as-the-package-s-il",
+            "fig, axes = plotting.new",
+        ): "code cell, 86 characters",
+        (
+            "the-same-learning-curve-as-the-package-s-il",
+            "window = 2_000  # Table",
+        ): "code cell, 94 characters",
+        (
+            "the-same-learning-curve-as-the-package-s-il",
+            'for measure in ("reward"',
+        ): "code cell, 94 characters",
+        (
+            "the-same-learning-curve-as-the-package-s-il",
+            "reward: the curves agree",
+        ): "printed output, 132 characters",
+    },
+}
+
+# JavaScript errors that come from the book's tooling, not from its content, -> why.
+KNOWN_SCRIPT_ERRORS = {
+    "SyntaxError: Identifier 'THEBE_JS_URL' has already been declared": (
+        "sphinx-thebe 0.3.1 under Sphinx 7.4 puts its inline configuration script on every page "
+        "twice; the second copy's `const` fails, the first one has already set everything"
+    ),
+}
+
+# Everything the test needs to know about a page, measured after its scripts (MathJax
+# included) have run.  Collapsed blocks are opened first, so that they are measured as a
+# reader who opens them sees them.
+MEASURE_PAGE = r"""
+(async () => {
+  if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+    await MathJax.startup.promise;
+  }
+  document.querySelectorAll("details").forEach((d) => { d.open = true; });
+  await Promise.race([
+    Promise.all([...document.images].map((img) => img.complete ? null
+      : new Promise((done) => { img.onload = img.onerror = done; }))),
+    new Promise((done) => setTimeout(done, 10000)),
+  ]);
+  const text = (el) => el.textContent.trim().replace(/\s+/g, " ").slice(0, 70);
+  const visible = (el) => el.checkVisibility ? el.checkVisibility() : el.offsetParent !== null;
+
+  const maths = [...document.querySelectorAll(".math")];
+  const unrendered = maths.filter((m) => !m.querySelector("mjx-container")).map(text);
+  const errors = [...document.querySelectorAll("mjx-merror")].map(
+    (e) => e.getAttribute("data-mjx-error") || text(e));
+  // TeX delimiters left in the visible text: maths that MathJax never saw (code is exempt).
+  const raw = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+    const parent = node.parentElement;
+    if (!parent || parent.closest("pre, code, script, style, textarea, mjx-container")) continue;
+    const at = node.data.search(/\\[()[\]]/);
+    if (at >= 0 && visible(parent)) {
+      raw.push(node.data.slice(Math.max(0, at - 30), at + 40).replace(/\s+/g, " "));
+    }
+  }
+
+  const article = document.querySelector(".bd-article") || document.querySelector("main")
+    || document.body;
+  // A block too wide for any scroll container can widen the article itself: the window's
+  // width bounds it too.
+  const limit = Math.min(article.getBoundingClientRect().right,
+                         document.documentElement.clientWidth);
+  const overflows = [];
+  for (const el of article.querySelectorAll("table, pre")) {
+    if (!visible(el)) continue;
+    let found = null;
+    // The element itself, or the first of its scroll containers inside the article, being
+    // narrower than what it holds means a horizontal scroll bar (or clipped content).
+    for (let node = el; node && node !== article; node = node.parentElement) {
+      const scrolls = node === el || getComputedStyle(node).overflowX !== "visible";
+      if (scrolls && node.scrollWidth > node.clientWidth + 1) {
+        found = {how: "scrolls", box: node.tagName.toLowerCase() + "." +
+                 [...node.classList].join("."), content: node.scrollWidth,
+                 room: node.clientWidth};
+        break;
+      }
+    }
+    const right = el.getBoundingClientRect().right;
+    if (!found && right > limit + 1) {
+      found = {how: "sticks out", box: "article", content: Math.round(right),
+               room: Math.round(limit)};
+    }
+    if (found) {
+      // Where it is: the nearest id above it (a section's or a label's; sphinx-copybutton
+      // gives every <pre> an id of its own, codecellN, which counts the page's code blocks)
+      // and the start of its first line, which together name it stably.
+      const holder = el.parentElement.closest("[id]");
+      const lines = el.tagName === "PRE" ? el.textContent.split("\n") : [];
+      const longest = Math.max(0, ...lines.map((line) => [...line].length));
+      // A decorator line (@loop, @helper) names nothing: the line after it does.
+      const first = lines.find((line) => line.trim() && !line.startsWith("@")) || "";
+      overflows.push({
+        tag: el.tagName.toLowerCase(), section: holder ? holder.id : "",
+        opening: (el.tagName === "PRE" ? first : text(el.querySelector("tr") || el))
+          .trim().slice(0, 24).trimEnd(),
+        kind: el.tagName === "TABLE" ? "table" : el.closest(".cell_input") ? "code"
+          : el.closest(".cell_output") ? "printed output" : "code block",
+        columns: el.tagName === "TABLE" && el.rows.length ? el.rows[0].cells.length : 0,
+        longest, fit: Math.floor(longest * found.room / found.content), ...found});
+    }
+  }
+  const page = document.documentElement;
+
+  return {
+    title: document.title,
+    maths: maths.length,
+    rendered: document.querySelectorAll("mjx-container").length,
+    unrendered, errors, raw,
+    links: [...document.querySelectorAll("a[href]")].map((a) => a.href),
+    ids: [...document.querySelectorAll("[id]")].map((e) => e.id).concat(
+      [...document.querySelectorAll("a[name]")].map((a) => a.name)),
+    images: [...document.images].map((img) => ({
+      src: img.getAttribute("src"), loaded: img.complete && img.naturalWidth > 0})),
+    overflows,
+    pageOverflow: page.scrollWidth > page.clientWidth + 1
+      ? [page.scrollWidth, page.clientWidth] : null,
+  };
+})()
+"""
+
+
+@pytest.fixture(scope="module")
+def chromium() -> str:
+    # Before the build, so that a missing browser fails at once and says what to do.
+    executable = find_chromium()
+    if executable is None:
+        pytest.fail(INSTALL_HINT, pytrace=False)
+    return executable
+
+
+@pytest.fixture(scope="module")
+def html(tmp_path_factory: pytest.TempPathFactory, chromium: str) -> Path:
+    """The book built from a copy of its sources: the folder of its HTML pages."""
+    copy = tmp_path_factory.mktemp("book")
+    for name in BUILD_FILES:
+        shutil.copy2(ROOT / name, copy / name)
+    for name in BUILD_FOLDERS:
+        shutil.copytree(ROOT / name, copy / name, ignore=IGNORED)
+    env = dict(os.environ)
+    env["COORDLEARN_DATA"] = str(copy / "data")
+    # The package itself comes from the checkout (installed or not); its numba cache too.
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "src"), env.get("PYTHONPATH")]))
+    # The jupyter-book of the Python that runs the tests (the venv's), else the one on PATH.
+    jupyter_book = Path(sys.executable).with_name("jupyter-book")
+    command = [str(jupyter_book) if jupyter_book.exists() else "jupyter-book", "build", str(copy)]
+    start = time.monotonic()
+    build = subprocess.run(
+        [*command, "-W", "--keep-going"],
+        cwd=copy,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    if build.returncode != 0:
+        out = ANSI.sub("", build.stdout).splitlines()
+        warnings = [line for line in out if ": WARNING:" in line or ": ERROR:" in line]
+        log = "\n".join([*warnings, "...", *out[-15:], ANSI.sub("", build.stderr)[-2000:]])
+        took = time.monotonic() - start
+        pytest.fail(f"jupyter-book build of the copy failed ({took:.0f} s):\n{log}", pytrace=False)
+    return copy / "_build" / "html"
+
+
+def html_pages(html: Path) -> list[str]:
+    """Every page of the build, as a path relative to its root (Sphinx's own folders of
+    static files, sources and images hold no pages)."""
+    return sorted(
+        page.relative_to(html).as_posix()
+        for page in html.rglob("*.html")
+        if not page.relative_to(html).parts[0].startswith("_")
+    )
+
+
+class Site(NamedTuple):
+    """The build as the browser saw it: the server's address, what was measured on each page,
+    and the pages that only redirect (the root index.html), with their target."""
+
+    root: str
+    pages: dict[str, dict[str, Any]]
+    redirects: dict[str, str]
+
+
+@pytest.fixture(scope="module")
+def site(html: Path, chromium: str) -> Site:
+    return visit(html, chromium)
+
+
+def visit(html: Path, chromium: str) -> Site:
+    """Open every page of the build in Chromium and measure it (``MEASURE_PAGE``), keeping
+    the requests it made and the JavaScript errors it raised."""
+    server = StaticServer(html)
+    browser = Chromium(chromium, width=WIDTH)
+    site = Site(server.url, {}, {})
+    try:
+        for page in html_pages(html):
+            redirect = REFRESH.search((html / page).read_text(encoding="utf-8"))
+            if redirect:
+                site.redirects[page] = urljoin(server.url + page, redirect.group(1))
+                continue
+            events = browser.open(server.url + page)
+            report = browser.evaluate(MEASURE_PAGE, timeout=60)
+            report["requests"] = requests_of(events)
+            report["exceptions"] = [
+                details.get("exception", {}).get("description") or details.get("text", "")
+                for details in (
+                    e["params"]["exceptionDetails"]
+                    for e in events
+                    if e["method"] == "Runtime.exceptionThrown"
+                )
+            ]
+            site.pages[page] = report
+    finally:
+        browser.close()
+        server.close()
+    return site
+
+
+def requests_of(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The page's HTTP(S) requests: url, status (None when it failed) and the error."""
+    requests: dict[str, dict[str, Any]] = {}
+    for event in events:
+        params = event["params"]
+        if event["method"] == "Network.requestWillBeSent":
+            url = params["request"]["url"]
+            if url.startswith(("http://", "https://")):
+                requests[params["requestId"]] = {"url": url, "status": None, "error": ""}
+        elif params.get("requestId") in requests:
+            if event["method"] == "Network.responseReceived":
+                requests[params["requestId"]]["status"] = params["response"]["status"]
+            elif event["method"] == "Network.loadingFailed":
+                requests[params["requestId"]]["error"] = params["errorText"]
+    return list(requests.values())
+
+
+def failures(found: dict[str, list[str]]) -> str:
+    return "\n".join(f"{page}:\n  " + "\n  ".join(items) for page, items in found.items() if items)
+
+
+# -- the tests --------------------------------------------------------------------------------
+
+
+def test_every_chapter_is_a_page(site):
+    # A build that lost a chapter (or found none) must not pass the other tests vacuously.
+    toc = (ROOT / "_toc.yml").read_text(encoding="utf-8")
+    chapters = re.findall(r"^\s*(?:root|- file):\s*(\S+)", toc, re.MULTILINE)
+    missing = [c for c in chapters if f"{c}.html" not in site.pages]
+    assert chapters and not missing, f"chapters without a page: {missing}"
+
+
+def test_every_page_renders_its_maths(site):
+    found: dict[str, list[str]] = {}
+    for page, r in site.pages.items():
+        problems = [f"not typeset: {t}" for t in r["unrendered"][:5]]
+        if len(r["unrendered"]) > 5:
+            problems.append(f"... {len(r['unrendered'])} of {r['maths']} maths not typeset")
+        problems += [f"TeX error: {e}" for e in r["errors"]]
+        problems += [f"raw TeX delimiter in the text: ...{t}..." for t in r["raw"]]
+        found[page] = problems
+    assert not any(found.values()), "maths not rendered:\n" + failures(found)
+
+
+def test_no_internal_link_is_broken(site, html):
+    ids = {page: set(r["ids"]) for page, r in site.pages.items()}
+    links = {page: r["links"] for page, r in site.pages.items()}
+    links.update({page: [target] for page, target in site.redirects.items()})
+    found: dict[str, list[str]] = {}
+    for page, hrefs in links.items():
+        broken = []
+        for link in hrefs:
+            if not link.startswith(site.root):
+                continue  # another site (not checked: no network) or mailto:
+            parts = urlsplit(link)
+            target = unquote(parts.path)[1:]
+            if target == "" or target.endswith("/"):
+                target += "index.html"
+            if not (html / target).is_file():
+                broken.append(f"{link[len(site.root) :]}: no such file in the build")
+            elif parts.fragment and target in ids and unquote(parts.fragment) not in ids[target]:
+                broken.append(f"{link[len(site.root) :]}: no such anchor on {target}")
+        found[page] = sorted(set(broken))
+    assert not any(found.values()), "broken internal links:\n" + failures(found)
+
+
+def test_every_figure_loads(site):
+    found = {
+        page: [f"not loaded: {img['src']}" for img in r["images"] if not img["loaded"]]
+        for page, r in site.pages.items()
+    }
+    assert not any(found.values()), "figures that did not load:\n" + failures(found)
+
+
+def test_pages_need_nothing_outside_the_book(site):
+    # Offline reading: every request stays on the local server and finds its file there.
+    found: dict[str, list[str]] = {}
+    for page, r in site.pages.items():
+        found[page] = [
+            f"{q['url']}: {q['error'] or q['status']}"
+            for q in r["requests"]
+            if (not q["url"].startswith(site.root) or q["error"] or (q["status"] or 0) >= 400)
+            and q["url"] != site.root + "favicon.ico"  # the browser's own request, not the page's
+        ]
+    assert not any(found.values()), "requests that failed or left the book:\n" + failures(found)
+
+
+def test_no_page_raises_a_javascript_error(site):
+    found = {
+        page: [e for e in r["exceptions"] if e not in KNOWN_SCRIPT_ERRORS]
+        for page, r in site.pages.items()
+    }
+    assert not any(found.values()), "JavaScript errors:\n" + failures(found)
+
+
+def known_overflows() -> list[tuple[str, str, str, str]]:
+    """``KNOWN_OVERFLOWS`` flattened: (page, section, opening line, reason)."""
+    return [
+        (page, section, opening, why)
+        for page, entries in KNOWN_OVERFLOWS.items()
+        for (section, opening), why in entries.items()
+    ]
+
+
+def is_known(page: str, overflow: dict[str, Any]) -> bool:
+    return (overflow["section"], overflow["opening"]) in KNOWN_OVERFLOWS.get(page, {})
+
+
+def describe(overflow: dict[str, Any]) -> str:
+    o = overflow
+    size = f"longest line {o['longest']} characters, about {o['fit']} fit" if o["longest"] else ""
+    return (
+        f"{o['kind']} in #{o['section']} {o['how']} ({o['content']} px in {o['room']} px"
+        f"{'; ' + size if size else ''}): {o['opening']!r}"
+    )
+
+
+def test_no_table_or_code_block_overflows(site):
+    found: dict[str, list[str]] = {}
+    for page, r in site.pages.items():
+        found[page] = [describe(o) for o in r["overflows"] if not is_known(page, o)]
+        if r["pageOverflow"]:
+            width, room = r["pageOverflow"]
+            found[page].append(f"the page itself scrolls sideways: {width} px in {room} px")
+    assert not any(found.values()), (
+        f"wider than the text column at a {WIDTH} px window (shorten the lines in the chapter; "
+        "or, if it must stay, add it with its reason to KNOWN_OVERFLOWS):\n" + failures(found)
+    )
+
+
+@pytest.mark.parametrize(
+    ("page", "section", "opening"),
+    [
+        pytest.param(
+            page,
+            section,
+            opening,
+            marks=pytest.mark.xfail(
+                strict=True, reason=f"{why} (once it fits, delete it from KNOWN_OVERFLOWS)"
+            ),
+            id=f"{Path(page).stem}#{section}:{opening}",
+        )
+        for page, section, opening, why in known_overflows()
+    ],
+)
+def test_known_overflow(site, page, section, opening):
+    # Expected to fail while the block is still too wide; passing (the chapter fixed it) fails
+    # the run as XPASS(strict) until the entry is removed.
+    assert page in site.pages, f"{page} is no longer a page of the book"
+    overflows = [
+        describe(o)
+        for o in site.pages[page]["overflows"]
+        if (o["section"], o["opening"]) == (section, opening)
+    ]
+    assert not overflows, "\n".join(overflows)
