@@ -427,3 +427,27 @@ def test_ids_and_keys_see_only_departures_from_the_literal_reading():
     assert run_key(LITERAL.replace(action_noise=0.1), "HG", "IL", params, 0) != run_key(
         LITERAL, "HG", "IL", params, 0
     )
+
+
+def test_one_at_a_time_changes_one_factor_from_the_base(tmp_path):
+    path = tmp_path / "oat.toml"
+    path.write_text(
+        'domains = ["HG", "PTG"]\napproaches = ["IL"]\nruns = 2\nepisodes = 300\n'
+        'window = 100\nbase = "identified"\nmode = "oat"\n[factors]\n'
+        "step_cap = [250, 1000]\nswap_is_collision = [true, false]\n"
+        '"robot_cells.PTG" = [[[6, 1], [7, 5]], [[0, 0], [6, 1]]]\n'
+    )
+    from coordlearn.experiment.readings import IDENTIFIED
+    from coordlearn.experiment.sweep import load_grid, reading_id
+
+    readings = load_grid(path).readings()
+    # the base, then only the values that differ from it (1000 and False are the base's)
+    assert [r.name for r in readings] == [
+        "identified",
+        "step_cap=250",
+        "swap_is_collision=True",
+        "robot_cells.PTG=[[0, 0], [6, 1]]",
+    ]
+    assert reading_id(readings[0]) == reading_id(IDENTIFIED)
+    assert readings[1].departures[0] == "episodes are cut after T = 250 steps"
+    assert "PTG" not in readings[3].robot_cells  # the map file's own cells: no departure

@@ -15,7 +15,9 @@ one.
 ``identified``) and a ``[factors]`` table: open point (plain or grouped name, as
 :func:`~coordlearn.experiment.readings.resolve` takes it) -> list of values, or
 ``robot_cells.<DOMAIN>`` -> list of (row, col) pairs.  ``mode = "grid"`` crosses the
-factors; ``mode = "sample"`` draws ``size`` readings as a Latin hypercube over the factors'
+factors; ``mode = "oat"`` changes one factor at a time from the base (the base reading
+itself first, then each other value of each factor: a one-at-a-time screen); ``mode =
+"sample"`` draws ``size`` readings as a Latin hypercube over the factors'
 value lists (each factor's levels balanced; among a few such draws the one whose readings
 lie farthest apart, the maximin criterion of Morris & Mitchell 1995), seeded with
 ``sample_seed``.  A factor given as the string ``"values"`` takes the open point's declared
@@ -94,7 +96,7 @@ GRID_KEYS = (
     "window",
     "factors",
 )
-MODES = ("grid", "sample")
+MODES = ("grid", "sample", "oat")
 
 #: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
 #: the runs of a key are stored together), ``reading_id`` the first reading that needed them.
@@ -171,7 +173,8 @@ class Grid:
         runs, episodes, window: the protocol (window = the last episodes averaged).
         seed: the master seed of every cell's runs.
         base: the reading the factors change (``literal`` or ``identified``).
-        mode: ``grid`` (every combination) or ``sample`` (a Latin hypercube).
+        mode: ``grid`` (every combination), ``oat`` (one factor at a time from the base) or
+            ``sample`` (a Latin hypercube).
         size, sample_seed: the sample's size and seed (``sample`` mode only).
         factors: what varies, in the file's order.
     """
@@ -210,6 +213,8 @@ class Grid:
     def _readings(self) -> tuple[Reading, ...]:
         # computed once: main() and run_sweep() both ask, and a sample takes a moment to draw
         levels = [len(f.values) for f in self.factors]
+        if self.mode == "oat":
+            return self._one_at_a_time()
         if self.mode == "sample":
             assert self.size is not None and self.sample_seed is not None
             design = latin_hypercube(levels, self.size, self.sample_seed)
@@ -223,19 +228,37 @@ class Grid:
             raise SweepError(f"{self.path}: factors: {exc}") from None
         return out
 
-    def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
+    def _one_at_a_time(self) -> tuple[Reading, ...]:
+        base = get_reading(self.base)
+        out, seen = [base], {reading_id(base)}
+        for factor in self.factors:
+            for value in factor.values:
+                try:
+                    reading = self._set(base, [(factor, value)])
+                except ValueError as exc:
+                    raise SweepError(f"{self.path}: factors.{factor.key}: {exc}") from None
+                if reading_id(reading) not in seen:  # the base's own value adds nothing
+                    seen.add(reading_id(reading))
+                    out.append(reading)
+        return tuple(out)
+
+    def _set(self, base: Reading, pairs: list[tuple[Factor, Any]]) -> Reading:
         values: dict[str, Any] = {}
         cells = dict(base.robot_cells)
-        labels = []
-        for factor, i in zip(self.factors, combo):
-            value = factor.values[i]
-            labels.append(factor.label(value))
+        for factor, value in pairs:
             if factor.cells_of is not None:
-                cells[factor.cells_of] = value
+                dom = load_domain(factor.cells_of)
+                if value == tuple(tuple(int(x) for x in dom.coords[s]) for s in dom.starts):
+                    cells.pop(factor.cells_of, None)  # the map file's own cells: no departure
+                else:
+                    cells[factor.cells_of] = value
             else:
                 values[factor.name] = value
-        name = ",".join(labels) or base.name
+        name = ",".join(f.label(v) for f, v in pairs) or base.name
         return base.replace(name=name, robot_cells=cells, **values)
+
+    def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
+        return self._set(base, [(f, f.values[i]) for f, i in zip(self.factors, combo)])
 
 
 def load_grid(path: str | Path) -> Grid:
