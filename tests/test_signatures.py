@@ -51,3 +51,47 @@ def test_no_folder_arithmetic_outside_paths():
         if p.name != "paths.py" and ".parents[" in p.read_text(encoding="utf-8")
     ]
     assert not offenders, offenders
+
+
+#: The floors of ARCHITECTURE.md: a module imports only from its own floor or below.
+FLOORS = {
+    "params": 1,
+    "paths": 1,
+    "open_points": 1,
+    "compiled": 1,
+    "env": 2,
+    "learners": 3,
+    "experiment": 4,
+    "paper": 5,
+    "envs": 5,
+    "cli": 5,
+    "warm": 5,
+}
+
+
+def _floor(module: str) -> int | None:
+    parts = module.split(".")
+    if parts[0] != "coordlearn" or len(parts) < 2:
+        return None
+    return FLOORS.get(parts[1])
+
+
+def test_imports_run_downwards_only():
+    upward = []
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC).with_suffix("")
+        name = "coordlearn." + ".".join(rel.parts).removesuffix(".__init__")
+        own = _floor(name)
+        if own is None:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            targets = []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                targets = [node.module]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            for target in targets:
+                floor = _floor(target)
+                if floor is not None and floor > own:
+                    upward.append(f"{name} (floor {own}) imports {target} (floor {floor})")
+    assert not upward, upward
