@@ -11,5 +11,6 @@ chapters:
   - file: book/07_large_domains
   - file: book/08_report
   - file: book/09_environments
+  - file: book/10_robustness
   - file: book/notes
   - file: book/references
