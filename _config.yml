@@ -90,6 +90,9 @@ sphinx:
     # (Fig. 1, Table II, equation (6)), so Sphinx's automatic numbering is off; see
     # book/_ext/paper_numbers.py for how equations get their numbers.
     numfig: false
+    # ... and Sphinx's own numbering of equations (which numfig would switch on) too, so that
+    # the paper's equations keep the paper's numbers
+    math_numfig: false
     # Markdown output of code cells (coordlearn.plotting.md_table) is parsed as MyST, so
     # tables come out as tables.
     nb_render_markdown_format: myst

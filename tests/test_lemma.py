@@ -13,6 +13,7 @@ from coordlearn.paper.lemma import (
     check_instance,
     check_many,
     independent_degree,
+    interval_solutions,
     random_instance,
     solutions,
     xi_of_weight,
@@ -92,3 +93,15 @@ def test_solutions_counts_the_cases_of_the_precise_lemma():
     assert solutions(COUNTEREXAMPLE) == "one"
     assert solutions(NO_SOLUTION) == "none"
     assert solutions(DEGENERATE) == "every"
+
+
+def test_interval_solutions_agrees_with_the_precise_lemma():
+    assert interval_solutions(COUNTEREXAMPLE) == "none"  # its one xi, 1.4, lies outside
+    assert interval_solutions(NO_SOLUTION) == "none"
+    assert interval_solutions(DEGENERATE) == "all"
+    inside = Instance(A=3.0, B=2.0, C=1.0, D=1.0, mu=0.8, nu=0.2)
+    assert interval_solutions(inside) == "one"
+    # In the degenerate case every xi of the interval solves (8), as Definition 2 asks.
+    lo, hi = sorted((DEGENERATE.mu, DEGENERATE.nu))
+    for xi in np.linspace(lo, hi, 7):
+        assert DEGENERATE.q_value() == pytest.approx(DEGENERATE.decomposed(xi))

@@ -84,6 +84,23 @@ def solutions(inst: Instance) -> str:
     return "none"
 
 
+def interval_solutions(inst: Instance, tol: float = 1e-9) -> str:
+    """How many xi of [min(mu, nu), max(mu, nu)] solve (8), the question of Definition 2.
+
+    ``"one"`` when (8) has one solution and it lies in the interval; ``"none"`` when it has
+    no solution or its one solution lies outside; ``"all"`` when every number solves (8)
+    (A = C and B = D, or mu = nu with d = 0), so that every xi of the interval does: a
+    degree then exists but is not unique (unless mu = nu, when the interval is one point).
+    """
+    kind = solutions(inst)
+    if kind == "every":
+        return "all"
+    if kind == "none":
+        return "none"
+    lo, hi = min(inst.mu, inst.nu), max(inst.mu, inst.nu)
+    return "one" if lo - tol <= independent_degree(inst) <= hi + tol else "none"
+
+
 def random_instance(
     rng: np.random.Generator, *, assumption: bool = True, scale: float = 20.0
 ) -> Instance:

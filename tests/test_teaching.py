@@ -1,0 +1,78 @@
+"""The exercise helpers of the book's chapters 2 to 4 (coordlearn.paper.teaching)."""
+
+import numpy as np
+import pytest
+
+from coordlearn.env.domains import load_domain, parse_map
+from coordlearn.paper.teaching import (
+    conflict_cells,
+    count_table,
+    domain_sizes,
+    hg_map_text,
+    on_shortest_paths,
+    shortest_path_count,
+)
+
+
+@pytest.fixture(scope="module")
+def hg():
+    return load_domain("HG")
+
+
+def test_hg_map_text_with_one_door_is_the_package_map(hg):
+    built = parse_map(hg_map_text((2,)))
+    assert np.array_equal(built.moves, hg.moves)
+    assert built.starts == hg.starts and built.goals == hg.goals
+    with open(hg.path, encoding="utf-8") as f:
+        drawing = f.read().split("\n\n", 1)[1]
+    assert hg_map_text((2,)).split("\n\n", 1)[1] == drawing
+
+
+def test_hg_map_text_rejects_bad_rows():
+    for rows in [(), (5,), (-1,)]:
+        with pytest.raises(ValueError):
+            hg_map_text(rows)
+
+
+def test_shortest_paths_of_hg(hg):
+    # R1 goes (0, 0) -> (2, 1): 3 paths (two moves down, one right, in any order), then
+    # through the doorway (2, 2) to (2, 3), then (2, 3) -> (4, 4): 3 paths; 9 in all.
+    (s1, s2), (g1, g2) = hg.starts, hg.goals
+    assert shortest_path_count(hg, s1, g1) == 9
+    assert shortest_path_count(hg, s2, g2) == 9
+    assert shortest_path_count(hg, s1, s1) == 1
+    assert conflict_cells(hg) == [(2, c) for c in range(5)]
+
+
+def test_on_shortest_paths_is_the_union_of_the_paths(hg):
+    (s1, _), (g1, _) = hg.starts, hg.goals
+    mask = on_shortest_paths(hg, s1, g1)
+    d = hg.distances
+    assert mask[s1] and mask[g1] and mask[hg.cell(2, 2)]
+    assert mask.sum() == np.sum(d[s1] + d[:, g1] == d[s1, g1])
+
+
+def test_a_wider_door_gives_more_paths_and_more_conflict_cells():
+    one, two = (parse_map(hg_map_text(rows)) for rows in [(2,), (1, 2)])
+    assert two.n_cells == one.n_cells + 1
+    (s1, _), (g1, _) = two.starts, two.goals
+    assert shortest_path_count(two, s1, g1) == 23
+    assert len(conflict_cells(two)) == 10
+
+
+def test_domain_sizes_of_hg(hg):
+    row = domain_sizes([hg]).iloc[0]
+    assert row["free cells N"] == 21 and row["grid (rows × columns)"] == "5 × 5"
+    assert row["R1: start → goal"] == "(0, 0) → (4, 4)"
+    assert row["shortest paths"] == "8, 8"
+
+
+def test_count_table_agrees_with_the_paper_except_mit():
+    from coordlearn.env.domains import DOMAIN_NAMES
+    from coordlearn.experiment.reporting import paper_tables
+
+    paper = paper_tables().set_index(["domain", "approach"])
+    table = count_table([load_domain(n) for n in DOMAIN_NAMES], paper)
+    assert table.loc[table["agrees"] == "no", "domain"].tolist() == ["MIT"]
+    cmu = table.set_index("domain").loc["CMU"]
+    assert cmu["JSAL: N² / 16N²"] == "17,689 / 283,024" == cmu["JSAL (paper)"]
