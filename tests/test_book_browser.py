@@ -48,28 +48,6 @@ REFRESH = re.compile(r'<meta http-equiv="refresh" content="\d+;\s*url=([^"]+)"',
 # characters of code; the chapters' code follows ruff's 100.  Only the chapters can fix these
 # (shorter lines, fewer columns); the test fails on any overflow not listed here.
 KNOWN_OVERFLOWS: dict[str, dict[tuple[str, str], str]] = {
-    "book/01_introduction.html": {
-        (
-            "how-to-run-and-how-to-read-the-book",
-            "HG: Two rooms joined by",
-        ): "printed output, 167 characters",
-        ("two-readings-of-the-paper", "- every Q value starts a"): "printed output, 92 characters",
-        ("summary-of-results", "from coordlearn.paper im"): "code cell, 94 characters",
-        ("summary-of-results", "import textwrap"): "code cell, 102 characters",
-    },
-    "book/02_mdps.html": {
-        (
-            "solving-the-example-value-iteration",
-            "Q_star, V_star, sweeps =",
-        ): "code cell, 78 characters",
-    },
-    "book/03_dec_mdps.html": {
-        ("the-robot-navigation-domains", "def sizes(domains):"): "code cell, 78 characters",
-        ("state-and-q-value-counts", "domain N IL states (pape"): "table, 10 columns (741 px)",
-    },
-    "book/04_independence.html": {
-        ("a-numerical-check", "holds = check_many(1000,"): "code cell, 80 characters",
-    },
     "book/05_approaches.html": {
         (
             "one-interface-one-module-per-approach",
