@@ -451,3 +451,27 @@ def test_one_at_a_time_changes_one_factor_from_the_base(tmp_path):
     assert reading_id(readings[0]) == reading_id(IDENTIFIED)
     assert readings[1].departures[0] == "episodes are cut after T = 250 steps"
     assert "PTG" not in readings[3].robot_cells  # the map file's own cells: no departure
+
+
+def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
+    """IDL's and CL's cells store their mean degrees per robot and cell (Fig. 7's claims need
+    them across readings); a store without them runs those cells again, and the files come
+    out the same as in one go."""
+    text = SMALL.replace('approaches = ["IL", "JSAL"]', 'approaches = ["IL", "IDL", "CL1"]')
+    grid = load_grid(write(tmp_path, text))
+    out = tmp_path / "out"
+    first = run_sweep(grid, out, progress=False)
+    cells = pd.read_csv(out / "independent_degrees.csv")
+    n = 21  # HG's cells
+    assert len(cells) == 2 * 2 * 2 * n  # 2 readings x (IDL, CL1) x 2 robots x N cells
+    assert set(cells["approach"]) == {"IDL", "CL1"}
+    assert cells["independent_degree"].between(0.0, 1.0).all()
+    before = {
+        name: (out / name).read_bytes()
+        for name in ("runs.csv", "summary.csv", "degrees.csv", "independent_degrees.csv")
+    }
+    (out / "degrees.csv").unlink()  # as a store written before degrees were kept
+    again = run_sweep(grid, out, progress=False)
+    assert again.executed == first.executed * 2 // 3  # IDL's and CL's cells, not IL's
+    for name, data in before.items():
+        assert (out / name).read_bytes() == data, name

@@ -34,6 +34,10 @@ options share their IL and JSAL runs, a reading that differs only in ``metric.st
 shares all of them, an interrupted sweep resumes, and an extended grid runs only what is new.
 A reading is named by :func:`reading_id`, a hash of its fields.
 
+**Independent degrees.**  The cells of IDL and CL also keep their mean independent degree
+per robot and cell in ``degrees.csv`` (by run key) and, per cell of the grid, in
+``independent_degrees.csv``: Fig. 7's claims are judged on them across readings.
+
 **Outputs are deterministic.**  Runs are stored cell by cell (atomically, at most every few
 seconds and whenever the sweep stops, even by an interruption), ``runs.csv`` is kept in the
 grid's order, and ``summary.csv`` is always computed from the stored (rounded) rows; so the
@@ -722,6 +726,13 @@ class _RunStore:
         self.complete.add(str(rows["run_key"].iloc[0]))
         self.dirty = True
 
+    def drop(self, keys: Iterator[str] | Sequence[str]) -> None:
+        """Forget stored cells that must run again (their degrees were not kept)."""
+        gone = set(keys)
+        self.frame = self.frame[~self.frame["run_key"].isin(gone)]
+        self.complete -= gone
+        self.dirty = True
+
     def flush(self) -> None:
         """Write every stored row, the grid's cells first in the grid's order, then runs of
         other grids in their stored order; nothing if nothing changed."""
@@ -735,6 +746,66 @@ class _RunStore:
         self.new = []
         write_csv_atomic(self.frame, self.path)
         self.dirty = False
+
+
+#: The columns of ``degrees.csv``: per run key of an approach with options of its own (IDL,
+#: CL), its mean independent degree per robot and cell over the runs (Fig. 7; for CL, 1 - the
+#: share of runs in which the cell was coordinated).  An approach that reports none stores
+#: one row with ``robot`` 0, so that its key still counts as complete.
+DEGREE_COLUMNS = ("run_key", "robot", "cell", "independent_degree")
+
+
+class _DegreeStore:
+    """``degrees.csv``: the independent degrees of the stored cells, in the runs' order."""
+
+    def __init__(self, path: Path, order: Sequence[str]) -> None:
+        self.path = path
+        self.rank = {key: i for i, key in enumerate(order)}
+        if path.exists():
+            self.frame = pd.read_csv(
+                path, dtype={"run_key": str}, keep_default_na=False, na_values=[""]
+            )
+            if tuple(self.frame.columns) != DEGREE_COLUMNS:
+                raise SweepError(f"{path}: not a sweep's degrees file; choose another --out")
+        else:
+            self.frame = pd.DataFrame(
+                {c: pd.Series(dtype=str if c == "run_key" else float) for c in DEGREE_COLUMNS}
+            )
+        self.keys = set(self.frame["run_key"])
+        self.new: list[pd.DataFrame] = []
+
+    def add(self, key: str, results: list[RunSummary]) -> None:
+        xs = [r.independent_degree for r in results if r.independent_degree is not None]
+        if xs:
+            xi = np.mean(xs, axis=0)
+            robot = np.repeat([1, 2], xi.shape[1])
+            cell = np.tile(np.arange(xi.shape[1]), 2)
+            rows = pd.DataFrame(
+                {"run_key": key, "robot": robot, "cell": cell, "independent_degree": xi.reshape(-1)}
+            )
+        else:
+            rows = pd.DataFrame(
+                {"run_key": [key], "robot": [0], "cell": [-1], "independent_degree": [np.nan]}
+            )
+        self.new.append(rows)
+        self.keys.add(key)
+
+    def flush(self) -> None:
+        if not self.new:
+            return
+        frame = pd.concat([self.frame, *self.new], ignore_index=True)
+        first = {k: i for i, k in enumerate(dict.fromkeys(frame["run_key"]))}
+        rank = frame["run_key"].map(lambda k: self.rank.get(k, len(self.rank) + first[k]))
+        frame = frame.assign(_rank=rank).sort_values(["_rank", "robot", "cell"], kind="mergesort")
+        self.frame = frame.drop(columns="_rank").reset_index(drop=True)
+        self.new = []
+        write_csv_atomic(self.frame, self.path)
+
+
+def _has_degrees(approach: str) -> bool:
+    # the approaches with open options of their own (IDL, CL) are the ones that learn where
+    # to coordinate; their degrees are kept beside their runs
+    return get_spec(approach).options is not None
 
 
 def _read_runs(path: Path) -> pd.DataFrame:
@@ -941,10 +1012,18 @@ def run_sweep(
     keys = [run_key(readings[ri], d, a, params, grid.seed) for ri, d, a in cells]
     order = list(dict.fromkeys(keys))
     store = _RunStore(folder / "runs.csv", order, grid.runs)
+    degrees = _DegreeStore(folder / "degrees.csv", order)
     first: dict[str, tuple[int, str, str]] = {}  # the first cell (and reading) of each key
     for cell, k in zip(cells, keys):
         first.setdefault(k, cell)
-    missing = [k for k in order if k not in store.complete]
+    # a cell is stored when its runs are, and (for IDL and CL) its degrees too
+    missing = [
+        k
+        for k in order
+        if k not in store.complete or (_has_degrees(first[k][2]) and k not in degrees.keys)
+    ]
+    if any(k in store.complete for k in missing):
+        store.drop(k for k in missing if k in store.complete)
     reused = len(order) - len(missing)
     todo = missing if limit is None else missing[: max(limit, 0)]
     tasks: list[Task] = []
@@ -975,13 +1054,18 @@ def run_sweep(
             bar.update()
             pending.setdefault(k, []).append(result)
             if len(pending[k]) == grid.runs:
-                store.add(_rows(k, ids[ri], pending.pop(k)))
+                done = pending.pop(k)
+                store.add(_rows(k, ids[ri], done))
+                if _has_degrees(a):
+                    degrees.add(k, done)
                 if time.monotonic() - last >= _FLUSH_SECONDS:
+                    degrees.flush()
                     store.flush()
                     last = time.monotonic()
     finally:
         bar.close()
-        store.flush()  # every finished cell, even when the sweep was interrupted
+        degrees.flush()  # every finished cell, even when the sweep was interrupted
+        store.flush()
 
     complete = len(todo) == len(missing)
     summary = None
@@ -997,6 +1081,11 @@ def run_sweep(
         write_csv_atomic(table, folder / "readings.csv")
         write_csv_atomic(summary, folder / "summary.csv")
         paths += [folder / "readings.csv", folder / "summary.csv"]
+        if degrees.path.exists():
+            write_csv_atomic(
+                _cell_degrees(degrees.path, ids, cells, keys), folder / "independent_degrees.csv"
+            )
+            paths += [degrees.path, folder / "independent_degrees.csv"]
     return SweepResult(
         folder,
         tuple(readings),
@@ -1055,6 +1144,29 @@ def _summary(
         row["domain"] = d
         rows.append({"reading_id": ids[ri], **row})
     return pd.DataFrame(rows, columns=["reading_id", *SUMMARY_COLUMNS])
+
+
+def _cell_degrees(
+    path: Path,
+    ids: Sequence[str],
+    cells: Sequence[tuple[int, str, str]],
+    keys: Sequence[str],
+) -> pd.DataFrame:
+    """``independent_degrees.csv``: per cell of IDL or CL (reading, domain, approach), the
+    stored degrees (read back from the rounded file, as the summary is)."""
+    stored = pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
+    stored = stored[stored["robot"] > 0]
+    by_key = {str(k): g for k, g in stored.groupby("run_key", sort=False)}
+    parts = []
+    for (ri, d, a), k in zip(cells, keys):
+        if k in by_key:
+            g = by_key[k].drop(columns="run_key")
+            parts.append(g.assign(reading_id=ids[ri], domain=d, approach=a))
+    cols = ["reading_id", "domain", "approach", "robot", "cell", "independent_degree"]
+    if not parts:
+        return pd.DataFrame(columns=cols)
+    out = pd.concat(parts, ignore_index=True)[cols]
+    return out.astype({"robot": int, "cell": int})
 
 
 # ---------------------------------------------------------------------------- the command line
