@@ -10,6 +10,7 @@ $(BIN)/.installed: pyproject.toml requirements.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -r requirements.txt -e ".[test,book,envs,lint,cluster]"
+	$(BIN)/python -m coordlearn.warm
 	touch $@
 
 # Tables II and III under both readings at the paper's full protocol (25 runs x 10,000

@@ -112,3 +112,68 @@ def test_headline_has_the_papers_rewards():
     assert len(table) == 9
     assert table.loc["HG", "IL paper"] == 0.16 and table.loc["CMU", "JSAL paper"] == -9.96
     assert (table["IDL paper"] == table["IDL ours"]).all()
+
+
+def test_counts_print_whole_numbers_as_integers():
+    table = side_by_side({}, ("MIT",), "states")
+    il = table[table["approach"] == "IL"]["paper"].iloc[0]
+    assert il == "49"
+
+
+def test_the_q_lambda_check_reads_the_study():
+    from coordlearn.experiment import identify
+    from coordlearn.paper.report import QLambdaCheck, q_lambda_check
+
+    readings = identify.load_identification("readings")
+    score = readings.set_index("candidate")["score"]
+    check = q_lambda_check(readings)
+    assert check.optimistic == (score["q_lambda"], score["base"])
+    assert check.zero == (score["q_lambda,initial_q=0"], score["initial_q=0"])
+    assert check.best[1] == score.min()
+    assert QLambdaCheck.word((1.0, 2.0)) == "better"
+    assert QLambdaCheck.word((2.0, 1.0)) == "worse"
+
+
+def test_reconstructions_list_every_map_with_its_cell_count():
+    from coordlearn.env.domains import DOMAIN_NAMES
+    from coordlearn.paper.report import reconstructions
+
+    table = reconstructions()
+    maps = table[table["what"].str.endswith(" map")]
+    assert len(maps) == len(DOMAIN_NAMES)
+    assert maps["cells"].str.contains("50 (paper 49)", regex=False).sum() == 1  # MIT
+    assert table["what"].str.startswith("Fig. 1").any()
+    assert table["what"].str.startswith("CL").any()
+
+
+def test_verdicts_cover_every_figure_and_table():
+    from coordlearn.paper import figures, report
+    from coordlearn.paper.compare import load_degrees, load_summary
+
+    summaries = {"identified": load_summary("identified")}
+    claims = evaluate_claims(summaries, {"identified": load_degrees("identified")})
+    _, moves = figures.fig6("identified")
+    table = report.verdicts(claims, summaries["identified"], moves)
+    names = set(table["paper's"])
+    assert {f"Fig. {i}" for i in range(1, 8)} | {"Table I", "Table II", "Table III"} == names
+    assert set(table["verdict"]) <= {
+        "reproduced",
+        "partly",
+        "not reproduced",
+        "reconstructed",
+        "redrawn",
+    }
+
+
+def test_the_shared_tables_of_chapters_6_and_7():
+    from coordlearn.experiment.readings import IDENTIFIED
+    from coordlearn.paper import tables
+    from coordlearn.paper.compare import load_summary
+
+    summaries = {"identified": load_summary("identified")}
+    counts = tables.counts_table(summaries, ("HG",))
+    assert counts.iloc[0, 2] == "21 / 21"  # IL's States: paper / identified
+    agree = tables.agreement(summaries, ("HG", "TTG", "TR"))
+    assert set(agree["reward"]) <= {f"{k} of 3" for k in range(4)}
+    assert "PTG" in tables.departures(IDENTIFIED, maps_only=True)
+    assert "PTG" not in tables.departures(IDENTIFIED, ("HG",))

@@ -112,3 +112,32 @@ def test_fig7_dependence_table():
         assert row[3] == pytest.approx(g["dependence"].mean())
         best = g["dependence"].max()
         assert f"{best:.2f}" in row[4].split(";")[0]
+
+
+def test_fig8a_legend_names_both_readings_and_the_marks():
+    from coordlearn.experiment import identify
+    from coordlearn.experiment.readings import IDENTIFIED
+
+    readings = identify.load_identification("readings")
+    fig = figures.fig8a(readings, identify.candidate_of(readings, IDENTIFIED.dynamics))
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels[:2] == ["identified reading", "literal reading"]
+    assert "second coordinate-descent step" in labels and "best score + 0.1" in labels
+
+
+def test_fig7_marks_the_robots_start_and_goal_cells():
+    from matplotlib.patches import Rectangle
+
+    fig, _ = figures.fig7(readings=READINGS[:1], domains=("HG",))
+    texts = {t.get_text() for t in fig.axes[0].texts}
+    assert {"R1", "R2", "G1", "G2"} <= texts
+    frames = [p for p in fig.axes[0].patches if isinstance(p, Rectangle) and not p.get_fill()]
+    assert len(frames) == 4
+
+
+def test_fig6_writes_counts_only_when_asked():
+    fig, table = figures.fig6(READINGS[0])
+    assert not any(t.get_text().isdigit() for ax in fig.axes for t in ax.texts)
+    fig, table = figures.fig6(READINGS[0], labels=True)
+    counts = {str(n) for n in table[table["robot"] != "both"]["count"]}
+    assert counts <= {t.get_text() for ax in fig.axes for t in ax.texts}

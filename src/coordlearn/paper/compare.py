@@ -44,6 +44,14 @@ def _pm(value: float, half: float, digits: int = 2) -> str:
     return f"{value:.{digits}f} ± {half:.{digits}f}"
 
 
+def _count(value: float) -> str:
+    """A count as printed in the tables: whole numbers as integers (``49``, ``283,024``),
+    means over runs with two decimals."""
+    if not np.isfinite(value):
+        return "n/a"
+    return f"{value:,.0f}" if float(value).is_integer() else f"{value:,.2f}"
+
+
 def side_by_side(
     summaries: dict[str, pd.DataFrame], domains: tuple[str, ...], measure: str
 ) -> pd.DataFrame:
@@ -71,7 +79,7 @@ def side_by_side(
                 continue
             h = hit.iloc[0]
             if ci is None:
-                row[name] = f"{h[measure]:,.2f}"
+                row[name] = _count(float(h[measure]))
             else:
                 row[name] = _pm(float(h[measure]), float(h[ci]))
         rows.append(row)

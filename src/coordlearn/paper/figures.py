@@ -138,11 +138,14 @@ def fig6(
     top_collisions: int = 3,
     folder: str | Path | None = None,
     width: float = 6.5,
+    labels: bool = False,
 ) -> tuple[Figure, pd.DataFrame]:
     """HG: each robot's ``top`` most frequent one-step transitions among the cells within
     ``radius`` grid steps of the doorway, over the sampled episodes (50 per run of the last
-    2,000), one panel per approach; circles mark the ``top_collisions`` cells where most
-    sampled episodes ended in a collision (circle area grows with the count).
+    2,000), one panel per approach; an arrow's width grows with its count; circles mark the
+    ``top_collisions`` cells where most sampled episodes ended in a collision (circle area
+    grows with the count).  ``labels`` also writes each count beside its arrow (crowded at
+    the doorway: the returned table holds them).
 
     Returns the figure and a table with one row per drawn transition or collision cell:
     approach, robot (``R1``, ``R2`` or ``both`` for a collision), from, to, count, the count
@@ -202,17 +205,22 @@ def fig6(
                         shrinkB=3,
                     )
                 )
-                ax.text(
-                    p[0] + 0.3 * (q[0] - p[0]) + px * 0.5,
-                    p[1] + 0.3 * (q[1] - p[1]) + py * 0.5,
-                    str(n),
-                    color=color,
-                    fontsize=8,
-                    ha="center",
-                    va="center",
-                    zorder=8,
-                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8),
-                )
+                if labels:
+                    # The count sits beside its arrow, on the side away from the edge's centre
+                    # line, and further along for the outer arrow, so no label covers an arrow.
+                    side = (abs(off) + 0.15) / abs(off)
+                    along = 0.3  # from the arrow's own start: opposite arrows get opposite ends
+                    ax.text(
+                        p[0] + along * (q[0] - p[0]) + px * (side - 1.0),
+                        p[1] + along * (q[1] - p[1]) + py * (side - 1.0),
+                        str(n),
+                        color=color,
+                        fontsize=7,
+                        ha="center",
+                        va="center",
+                        zorder=8,
+                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8),
+                    )
                 rows.append(
                     {
                         "approach": a,
@@ -302,6 +310,7 @@ def fig7(
                     show_robots=False,
                     title=f"({letters[j]}) {d}, {reading}",
                 )
+                plotting.mark_robot_cells(axes[i, j], dom)
             mappable = m if m is not None else mappable
     if mappable is not None:
         fig.colorbar(mappable, ax=axes, shrink=0.7, label=f"1 - ξ of robot {robot} ({approach})")
@@ -340,3 +349,49 @@ __all__ = [
     "top_cells",
     "transition_counts",
 ]
+
+
+# --------------------------------------------------------------------------- Fig. 8.A
+
+#: Colours of Fig. 8.A: the identified reading, the literal one, every other candidate.
+SCORE_COLORS = {"identified": "#ff7f0e", "literal": "#d62728", "other": "#1f77b4"}
+
+
+def fig8a(
+    readings: pd.DataFrame, identified: str, margin: float = 0.1, below: float = 0.3
+) -> Figure:
+    """The identification study's candidates by score (``readings.csv``), best at the top:
+    one bar per candidate from ``below`` under the best score, the identified candidate and
+    the literal reading in their colours, diamonds for the second coordinate-descent step
+    (names joined by "+"), a dashed line at the best score plus ``margin``."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    ranked = readings.sort_values("score").reset_index(drop=True)
+    fig, axes = plotting.new_figure(8.0, 7.5)
+    ax = axes[0, 0]
+    names = ranked["candidate"]
+    kind = [
+        "identified" if n == identified else "literal" if n == "literal" else "other" for n in names
+    ]
+    y = np.arange(len(ranked))
+    start = float(ranked["score"].iloc[0]) - below
+    ax.hlines(y, start, ranked["score"], color=[SCORE_COLORS[k] for k in kind], lw=5)
+    second = names.str.contains("+", regex=False).to_numpy()
+    ax.scatter(ranked["score"][second], y[second], marker="D", s=30, color="black", zorder=3)
+    ax.axvline(float(ranked["score"].iloc[0]) + margin, color="black", ls="--", lw=0.8)
+    ax.set_yticks(y, names, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlim(start, float(ranked["score"].max()) + 0.1)
+    ax.set_xlabel(
+        "score: mean capped z over the 54 values of the IL and JSAL rows (lower is better)"
+    )
+    handles = [
+        Patch(color=SCORE_COLORS["identified"], label="identified reading"),
+        Patch(color=SCORE_COLORS["literal"], label="literal reading"),
+        Patch(color=SCORE_COLORS["other"], label="other candidates"),
+        Line2D([], [], marker="D", color="black", ls="", label="second coordinate-descent step"),
+        Line2D([], [], color="black", ls="--", lw=0.8, label=f"best score + {margin:g}"),
+    ]
+    ax.legend(handles=handles, loc="center right")
+    return fig

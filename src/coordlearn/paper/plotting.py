@@ -833,3 +833,46 @@ def plot_q_relation(
 
 
 __all__ += ["ACTION_COLORS", "draw_q_relation", "plot_q_relation", "q_relation_frame"]
+
+
+def mark_robot_cells(ax: Axes, domain: Domain, label_size: float | None = None) -> None:
+    """Mark the robots' start and goal cells without covering a cell's centre (where a heat
+    map writes its value): a frame in the robot's colour (dashed for a goal) and a small
+    label in the cell's top-left corner (R1, R2; G1, G2, or G when the goal is shared)."""
+    size = 0.75 * (label_size if label_size is not None else _cell_label_size(ax, domain))
+    marks: dict[int, list[tuple[str, str, str]]] = {}
+    for k in (0, 1):
+        marks.setdefault(domain.starts[k], []).append((f"R{k + 1}", ROBOT_COLORS[k], "-"))
+    shared = domain.goals[0] == domain.goals[1]
+    for k in (0,) if shared else (0, 1):
+        color = "black" if shared else ROBOT_COLORS[k]
+        label = "G" if shared else f"G{k + 1}"
+        marks.setdefault(domain.goals[k], []).append((label, color, "--"))
+    for s, items in marks.items():
+        r, c = domain.coords[s]
+        for i, (text, color, style) in enumerate(items):
+            inset = 0.06 + 0.08 * i
+            ax.add_patch(
+                Rectangle(
+                    (c + inset, r + inset),
+                    1 - 2 * inset,
+                    1 - 2 * inset,
+                    fill=False,
+                    edgecolor=color,
+                    linestyle=style,
+                    linewidth=1.6,
+                    zorder=7,
+                )
+            )
+            ax.text(
+                c + 0.1 + 0.42 * i,
+                r + 0.1,
+                text,
+                ha="left",
+                va="top",
+                color=color,
+                fontsize=size,
+                fontweight="bold",
+                zorder=8,
+                bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.85),
+            )
