@@ -47,7 +47,12 @@ from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.protocol import RunSummary, make_tasks, run_tasks
 from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row
-from coordlearn.experiment.reporting import check_writable, paper_tables, write_csv_atomic
+from coordlearn.experiment.reporting import (
+    check_writable,
+    paper_tables,
+    run_row,
+    write_csv_atomic,
+)
 from coordlearn.params import Parameters
 from coordlearn.paths import identification_dir
 
@@ -207,21 +212,8 @@ class Study:
 
                 results = run_tasks(tasks, self.jobs, tick)
             new = pd.DataFrame(
-                [
-                    {
-                        "key": keys[r.domain],
-                        "candidate": cand.name,
-                        "domain": r.domain,
-                        "approach": r.approach,
-                        "run": r.run,
-                        "reward": r.reward,
-                        "collision_fraction": r.collision_fraction,
-                        "steps_max": r.extras["steps_max"],
-                        "steps_mean": r.extras["steps_mean"],
-                        "arrived_fraction": r.arrived_fraction,
-                    }
-                    for r in results
-                ]
+                [{"key": keys[r.domain], "candidate": cand.name, **run_row(r)} for r in results],
+                columns=self.RUN_COLUMNS,
             )
             runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
             write_csv_atomic(runs, self.out / "runs.csv")

@@ -23,7 +23,7 @@ import pandas as pd
 
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.output import RESULT_FILES, OutputError, ResultFolder
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult, RunSummary
 from coordlearn.paths import paper_tables_csv
 
 #: The files of a result folder (:mod:`coordlearn.experiment.output` writes them as one set).
@@ -74,25 +74,29 @@ def summary_frame(result: ExperimentResult) -> pd.DataFrame:
     return pd.DataFrame(result.summary, columns=list(SUMMARY_COLUMNS))
 
 
+def run_row(r: RunSummary) -> dict[str, object]:
+    """One run's measures and counts as a row: the one flattening of a
+    :class:`~coordlearn.experiment.protocol.RunSummary` that ``runs.csv``, the identification
+    study and the sweeps all take their columns from (both Step metrics are among the
+    ``extras``, as ``steps_max`` and ``steps_mean``)."""
+    return {
+        "domain": r.domain,
+        "approach": r.approach,
+        "run": r.run,
+        "seed": r.seed,
+        "reward": r.reward,
+        "collision_fraction": r.collision_fraction,
+        "steps": r.steps,
+        "arrived_fraction": r.arrived_fraction,
+        "states": r.states,
+        "actions": r.actions,
+        "q_values": r.q_values,
+        **r.extras,
+    }
+
+
 def runs_frame(result: ExperimentResult) -> pd.DataFrame:
-    rows = []
-    for r in result.runs:
-        row = {
-            "domain": r.domain,
-            "approach": r.approach,
-            "run": r.run,
-            "seed": r.seed,
-            "reward": r.reward,
-            "collision_fraction": r.collision_fraction,
-            "steps": r.steps,
-            "arrived_fraction": r.arrived_fraction,
-            "states": r.states,
-            "actions": r.actions,
-            "q_values": r.q_values,
-        }
-        row.update(r.extras)
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame([run_row(r) for r in result.runs])
 
 
 def curves_frame(result: ExperimentResult) -> pd.DataFrame:

@@ -81,7 +81,7 @@ from coordlearn.experiment.readings import (
     option_groups,
     resolve,
 )
-from coordlearn.experiment.reporting import check_writable, write_csv_atomic
+from coordlearn.experiment.reporting import check_writable, run_row, write_csv_atomic
 from coordlearn.learners import get_spec
 from coordlearn.open_points import OpenPoint
 from coordlearn.params import Parameters
@@ -838,22 +838,7 @@ def _dtype(column: str) -> Any:
 
 def _rows(key: str, rid: str, results: list[RunSummary]) -> pd.DataFrame:
     rows = [
-        {
-            "run_key": key,
-            "reading_id": rid,
-            "domain": r.domain,
-            "approach": r.approach,
-            "run": r.run,
-            "seed": r.seed,
-            "reward": r.reward,
-            "collision_fraction": r.collision_fraction,
-            "steps_max": r.extras["steps_max"],
-            "steps_mean": r.extras["steps_mean"],
-            "arrived_fraction": r.arrived_fraction,
-            "states": r.states,
-            "actions": r.actions,
-            "q_values": r.q_values,
-        }
+        {"run_key": key, "reading_id": rid, **run_row(r)}
         for r in sorted(results, key=lambda r: r.run)
     ]
     return pd.DataFrame(rows, columns=list(RUN_COLUMNS))
