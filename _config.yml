@@ -76,6 +76,8 @@ latex:
 sphinx:
   local_extensions:
     paper_numbers: book/_ext
+    # a ".ipynb" entry in every chapter's download menu (the executed notebook)
+    ipynb_download: book/_ext
   extra_extensions:
     # MathJax 3 copied into the build (_static/mathjax/) and loaded from there instead of a
     # CDN, so that the maths renders with no network.  The import name has hyphens, like the

@@ -17,7 +17,10 @@ T = 1000 steps, as the chosen reading says.
 Usage::
 
     .venv/bin/python benchmarks/envs_benchmark.py [--reading identified] [--steps 200000]
-        [--repeat 3] [--episodes 10000]
+        [--repeat 3] [--episodes 10000] [--csv data/benchmarks/envs.csv]
+
+With ``--csv`` the figures are also written as a tidy table (one row per map and API, with
+the machine and versions), which chapter 9 of the book quotes.
 
 Not a test: pytest does not collect it.
 """
@@ -25,6 +28,7 @@ Not a test: pytest does not collect it.
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import platform
 import sys
@@ -118,6 +122,7 @@ def main(argv: list[str] | None = None) -> None:
         default=10_000,
         help="episodes of the compiled IL run (default 10000, the paper's N)",
     )
+    ap.add_argument("--csv", type=Path, help="also write the figures to this CSV file")
     args = ap.parse_args(argv)
     if args.steps < 1 or args.repeat < 1 or args.episodes < 2:
         ap.error("need --steps, --repeat >= 1 and --episodes >= 2")
@@ -143,6 +148,15 @@ def main(argv: list[str] | None = None) -> None:
         f"{'AEC, sample()':>14} {'compiled IL':>14} {'IL / parallel':>14}"
     )
     print(header + "\n" + "-" * len(header))
+    machine = {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "pettingzoo": pettingzoo.__version__,
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+    }
+    rows: list[dict[str, object]] = []
     for name in DOMAINS:
         par_sample = rate(
             *fastest(time_parallel, args.repeat, name, reading.name, args.steps, False)
@@ -158,12 +172,34 @@ def main(argv: list[str] | None = None) -> None:
             f"{name:<4} {par_sample:>19,.0f} {par_numpy:>16,.0f} {aec:>14,.0f} {il:>14,.0f} "
             f"{il / par_sample:>13,.0f}x"
         )
+        for api, value in (
+            ("parallel_sample", par_sample),
+            ("parallel_numpy", par_numpy),
+            ("aec_sample", aec),
+            ("compiled_il", il),
+        ):
+            rows.append(
+                {
+                    "map": name,
+                    "reading": reading.name,
+                    "api": api,
+                    "steps_per_second": round(value),
+                    **machine,
+                }
+            )
     print()
     print(
         "steps per second; a step moves both robots.  The Python API pays for dicts, "
         "space sampling and one Numba dispatch per step; use the compiled loops "
         "(coordlearn.learners) for the paper's protocol."
     )
+    if args.csv:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        with args.csv.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+            writer.writeheader()
+            writer.writerows(rows)
+        print(f"wrote {args.csv}")
 
 
 if __name__ == "__main__":

@@ -325,6 +325,30 @@ def test_every_figure_loads(site):
     assert not any(found.values()), "figures that did not load:\n" + failures(found)
 
 
+def test_every_chapter_offers_its_notebook(site, html):
+    # For a class: each chapter's download menu holds the notebook as executed by the build
+    # (book/_ext/ipynb_download.py), a valid notebook with its outputs.
+    import nbformat
+
+    chapters = [
+        f"book/{md.stem}"
+        for md in sorted((ROOT / "book").glob("*.md"))
+        if "kernelspec:" in md.read_text(encoding="utf-8").split("\n---", 1)[0]
+    ]
+    assert len(chapters) >= 10
+    found: dict[str, list[str]] = {}
+    for chapter in chapters:
+        wanted = f"_sources/{chapter}.ipynb"
+        links = [link for link in site.pages[f"{chapter}.html"]["links"] if link.endswith(wanted)]
+        if not links:
+            found[chapter] = [f"no link to {wanted} on the page"]
+            continue
+        notebook = nbformat.read(html / wanted, as_version=4)
+        outputs = sum(len(c.get("outputs", [])) for c in notebook.cells if c.cell_type == "code")
+        found[chapter] = [] if outputs else [f"{wanted} has no outputs"]
+    assert not any(found.values()), "chapters without a notebook download:\n" + failures(found)
+
+
 def test_pages_need_nothing_outside_the_book(site):
     # Offline reading: every request stays on the local server and finds its file there.
     found: dict[str, list[str]] = {}

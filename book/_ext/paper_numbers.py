@@ -13,7 +13,9 @@ paper.  The number comes from the label:
 Labels must be unique across the book (Sphinx's math domain is global), so a paper equation
 is labelled once, in the chapter that derives it; other chapters refer to it with ``{eq}``.
 The book's figures and tables are numbered in their captions by hand in the same scheme:
-"Fig. 1 (reconstructed)" for the paper's figures, "Fig. 2.A" for the book's own.
+"Fig. 1 (reconstructed)" for the paper's figures, "Figure 2.1 (the book's own)" for the
+book's own (numbered, so that they never look like one of the paper's figures), and "Table 2.A"
+for the book's tables (the paper's are Roman: Table II).
 """
 
 from __future__ import annotations

@@ -22,6 +22,7 @@ from scipy import stats
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment.readings import get_reading
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.params import Parameters
 from coordlearn.paths import results_dir
 
 READING_NAMES = ("literal", "identified")
@@ -280,8 +281,8 @@ def _dependence_lower_tr(e: Evidence) -> tuple[bool, str]:
 # ..................................................................... why a claim fares as it does
 
 #: Reward of an episode ~ 20 (1 - c) - 10 c = 20 - 30 c (reproduction notes, section 1): every
-#: collision costs the +20 of arriving and brings the -10 of colliding.
-COLLISION_COST = 30.0
+#: collision costs the +20 of arriving and brings the -10 of colliding (Table I's rewards).
+COLLISION_COST = Parameters().goal_reward - Parameters().collision_reward
 
 
 def _fmt_list(items: list[str], empty: str) -> str:

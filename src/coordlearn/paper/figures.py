@@ -351,9 +351,9 @@ __all__ = [
 ]
 
 
-# --------------------------------------------------------------------------- Fig. 8.A
+# --------------------------------------------------------------------------- Figure 8.1
 
-#: Colours of Fig. 8.A: the identified reading, the literal one, every other candidate.
+#: Colours of Figure 8.1: the identified reading, the literal one, every other candidate.
 SCORE_COLORS = {"identified": "#ff7f0e", "literal": "#d62728", "other": "#1f77b4"}
 
 

@@ -578,7 +578,7 @@ def plot_lemma_check(
     mu: float | None = None,
     nu: float | None = None,
 ) -> Figure:
-    """Fig. 4.A of the book: where the solution xi of (8) lies, with and without the assumption.
+    """Figure 4.1 of the book: where the solution xi of (8) lies, with and without the assumption.
 
     Panel (a) draws xi = w nu + (1 - w) mu against the weight w = (A - C) / d for the
     counterexample's degrees (or ``mu``, ``nu``), shading 0 <= w <= 1 (the assumption) and
