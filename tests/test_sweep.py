@@ -475,3 +475,108 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     assert again.executed == first.executed * 2 // 3  # IDL's and CL's cells, not IL's
     for name, data in before.items():
         assert (out / name).read_bytes() == data, name
+
+
+# ------------------------------------------------------------------------------ list mode
+
+
+LISTED = """
+domains = ["HG", "SUNY"]
+approaches = ["IL"]
+runs = 2
+episodes = 300
+window = 100
+mode = "list"
+[[readings]]
+step_cap = 250
+[[readings]]
+"environment.step_cap" = 500
+swap_is_collision = true
+"robot_cells.SUNY" = [[3, 2], [8, 4]]
+[[readings]]
+"""
+
+
+def test_a_list_grid_runs_exactly_the_readings_it_lists(tmp_path):
+    readings = load_grid(write(tmp_path, LISTED)).readings()
+    assert [r.name for r in readings] == [
+        "environment.step_cap=250",
+        "environment.step_cap=500,environment.swap_is_collision=True,"
+        "robot_cells.SUNY=[[3, 2], [8, 4]]",
+        "identified",  # an empty table is the base reading
+    ]
+    assert readings[0].dynamics.step_cap == 250 and readings[1].dynamics.step_cap == 500
+    assert readings[1].dynamics.swap_is_collision and not readings[0].dynamics.swap_is_collision
+    suny = readings[1].domain("SUNY")
+    assert suny.starts == (suny.cell(3, 2), suny.cell(8, 4))
+    assert reading_id(readings[2]) == reading_id(IDENTIFIED)
+    result = run_sweep(load_grid(write(tmp_path, LISTED)), tmp_path / "out", progress=False)
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    assert result.complete and len(summary) == 3 * 2
+    assert list(dict.fromkeys(summary["reading_id"])) == [reading_id(r) for r in readings]
+
+
+def test_list_grid_text_round_trips_any_readings(tmp_path):
+    sample = load_grid(EXAMPLE.with_name("screen-sample.toml")).readings()[:25]
+    text = sweep.list_grid_text(
+        sample,
+        base="identified",
+        domains=["HG", "MIT", "PTG", "CIT", "SUNY"],
+        approaches=["IL", "JSAL"],
+        runs=3,
+        episodes=300,
+        window=100,
+        seed=1,
+        comment="the first 25 readings of the sample screen",
+    )
+    assert text.startswith("# the first 25 readings of the sample screen\n")
+    grid = load_grid(write(tmp_path, text))
+    assert grid.mode == "list" and grid.seed == 1 and grid.combinations == 25
+    assert [reading_id(r) for r in grid.readings()] == [reading_id(r) for r in sample]
+    assert [r.fields() for r in grid.readings()] == [r.fields() for r in sample]
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "problem"),
+    [
+        (grid_text(mode='"list"'), "readings", "missing or empty"),
+        (grid_text(mode='"list"', readings="[]"), "readings", "missing or empty"),
+        (grid_text(mode='"list"', readings="[1]"), "readings[1]", "must be a table"),
+        (grid_text("[[readings]]\nstep_cap = 250"), "readings", 'only with mode = "list"'),
+        (
+            grid_text('mode = "list"\n[[readings]]\nstep_cap = 250', factors="step_cap = [1]"),
+            "factors",
+            'not with mode = "list"',
+        ),
+        (
+            grid_text('mode = "list"\n[[readings]]\nnonsense = 1'),
+            "readings.nonsense",
+            "unknown open point",
+        ),
+        (
+            grid_text('mode = "list"\n[[readings]]\nstep_cap = 250\n"environment.step_cap" = 9'),
+            "readings[1]",
+            "environment.step_cap is set twice",
+        ),
+        (
+            grid_text(
+                'mode = "list"\n[[readings]]\nswap_is_collision = true\n'
+                "[[readings]]\nswap_is_collision = 1"
+            ),
+            "readings.environment.swap_is_collision",
+            "boolean",
+        ),
+        (
+            grid_text('mode = "list"\n[[readings]]\nstep_cap = 250\n[[readings]]\nstep_cap = 250'),
+            "readings[2]",
+            "the same reading as readings[1]",
+        ),
+    ],
+)
+def test_each_bad_list_grid_gives_one_clear_error(tmp_path, text, key, problem):
+    path = write(tmp_path, text)
+    with pytest.raises(SweepError) as err:
+        load_grid(path)
+    message = str(err.value)
+    assert message.startswith(f"{path}: {key}: "), message
+    assert problem in message and "\n" not in message

@@ -20,7 +20,10 @@ itself first, then each other value of each factor: a one-at-a-time screen); ``m
 "sample"`` draws ``size`` readings as a Latin hypercube over the factors'
 value lists (each factor's levels balanced; among a few such draws the one whose readings
 lie farthest apart, the maximin criterion of Morris & Mitchell 1995), seeded with
-``sample_seed``.  A factor given as the string ``"values"`` takes the open point's declared
+``sample_seed``; ``mode = "list"`` runs the readings listed under ``[[readings]]``, each a
+table of departures from the base with the same keys as ``[factors]`` and one value each (a
+re-run of chosen readings: the best ones under a second seed, the plausible set on every
+cell).  A factor given as the string ``"values"`` takes the open point's declared
 defensible values.  Every mistake in the file is one :class:`SweepError` naming the file,
 the key and the problem.
 
@@ -99,8 +102,9 @@ GRID_KEYS = (
     "sample_seed",
     "window",
     "factors",
+    "readings",
 )
-MODES = ("grid", "sample", "oat")
+MODES = ("grid", "sample", "oat", "list")
 
 #: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
 #: the runs of a key are stored together), ``reading_id`` the first reading that needed them.
@@ -177,10 +181,12 @@ class Grid:
         runs, episodes, window: the protocol (window = the last episodes averaged).
         seed: the master seed of every cell's runs.
         base: the reading the factors change (``literal`` or ``identified``).
-        mode: ``grid`` (every combination), ``oat`` (one factor at a time from the base) or
-            ``sample`` (a Latin hypercube).
+        mode: ``grid`` (every combination), ``oat`` (one factor at a time from the base),
+            ``sample`` (a Latin hypercube) or ``list`` (the readings listed).
         size, sample_seed: the sample's size and seed (``sample`` mode only).
-        factors: what varies, in the file's order.
+        factors: what varies, in the file's order (in ``list`` mode, every value that a
+            listed reading sets).
+        listed: ``list`` mode's readings, each as (factor index, value index) pairs.
     """
 
     path: Path
@@ -195,6 +201,7 @@ class Grid:
     size: int | None = None
     sample_seed: int | None = None
     factors: tuple[Factor, ...] = ()
+    listed: tuple[tuple[tuple[int, int], ...], ...] = ()
 
     @property
     def params(self) -> Parameters:
@@ -206,6 +213,8 @@ class Grid:
     @property
     def combinations(self) -> int:
         """The number of readings that crossing every factor would make."""
+        if self.mode == "list":
+            return len(self.listed)
         return math.prod(len(f.values) for f in self.factors)
 
     def readings(self) -> list[Reading]:
@@ -219,6 +228,8 @@ class Grid:
         levels = [len(f.values) for f in self.factors]
         if self.mode == "oat":
             return self._one_at_a_time()
+        if self.mode == "list":
+            return self._listed()
         if self.mode == "sample":
             assert self.size is not None and self.sample_seed is not None
             design = latin_hypercube(levels, self.size, self.sample_seed)
@@ -244,6 +255,24 @@ class Grid:
                 if reading_id(reading) not in seen:  # the base's own value adds nothing
                     seen.add(reading_id(reading))
                     out.append(reading)
+        return tuple(out)
+
+    def _listed(self) -> tuple[Reading, ...]:
+        base = get_reading(self.base)
+        out: list[Reading] = []
+        seen: dict[str, int] = {}
+        for k, entry in enumerate(self.listed, start=1):
+            pairs = [(self.factors[f], self.factors[f].values[v]) for f, v in entry]
+            try:
+                reading = self._set(base, pairs)
+            except ValueError as exc:
+                raise SweepError(f"{self.path}: readings[{k}]: {exc}") from None
+            twin = seen.setdefault(reading_id(reading), k)
+            if twin != k:
+                raise SweepError(
+                    f"{self.path}: readings[{k}]: the same reading as readings[{twin}]"
+                )
+            out.append(reading)
         return tuple(out)
 
     def _set(self, base: Reading, pairs: list[tuple[Factor, Any]]) -> Reading:
@@ -323,7 +352,15 @@ class _GridReader:
             for key in ("size", "sample_seed"):
                 if key in self.raw:
                     raise self.fail(key, 'only with mode = "sample"')
-        factors = self.factors(get_reading(base), domains)
+        listed: tuple[tuple[tuple[int, int], ...], ...] = ()
+        if mode == "list":
+            if "factors" in self.raw:
+                raise self.fail("factors", 'not with mode = "list" (list the readings instead)')
+            factors, listed = self.listed(get_reading(base), domains)
+        else:
+            if "readings" in self.raw:
+                raise self.fail("readings", 'only with mode = "list"')
+            factors = self.factors(get_reading(base), domains)
         grid = Grid(
             path=self.path,
             domains=domains,
@@ -337,6 +374,7 @@ class _GridReader:
             size=size,
             sample_seed=sample_seed,
             factors=factors,
+            listed=listed,
         )
         if size is not None and size > grid.combinations:
             raise self.fail(
@@ -385,13 +423,21 @@ class _GridReader:
             raise self.fail(key, f"must be one of {', '.join(choices)}, got {value!r}")
         return str(value)
 
-    def factors(self, base: Reading, domains: tuple[str, ...]) -> tuple[Factor, ...]:
-        table = self.raw.get("factors", {})
-        if not isinstance(table, dict):
-            raise self.fail("factors", "must be a table: [factors] with open point = [values]")
+    def factors(
+        self,
+        base: Reading,
+        domains: tuple[str, ...],
+        table: Mapping[str, Any] | None = None,
+        where: str = "factors",
+    ) -> tuple[Factor, ...]:
+        if table is None:
+            table = self.raw.get("factors", {})
+            if not isinstance(table, dict):
+                raise self.fail("factors", "must be a table: [factors] with open point = [values]")
+        prefix = where
         out: list[Factor] = []
         for key, values in _flatten(table):
-            where = f"factors.{key}"
+            where = f"{prefix}.{key}"
             group, _, rest = key.partition(".")
             if key == "robot_cells":
                 raise self.fail(
@@ -403,9 +449,43 @@ class _GridReader:
                 factor = self.point_factor(where, key, values, base)
             twin = next((f for f in out if f.name == factor.name), None)
             if twin is not None:
-                raise self.fail(where, f"the same open point as factors.{twin.key}")
+                raise self.fail(where, f"the same open point as {prefix}.{twin.key}")
             out.append(factor)
         return tuple(out)
+
+    def listed(
+        self, base: Reading, domains: tuple[str, ...]
+    ) -> tuple[tuple[Factor, ...], tuple[tuple[tuple[int, int], ...], ...]]:
+        """``list`` mode: the factors are every value that some listed reading sets (checked
+        like ``[factors]``), and each reading is the (factor, value) index pairs it sets."""
+        entries = self.raw.get("readings")
+        if not isinstance(entries, list) or not entries:
+            raise self.fail("readings", 'missing or empty; mode = "list" needs [[readings]] tables')
+        # Each key's values in the order of first use; compared as JSON, so that TOML's
+        # true and 1 (equal in Python) stay apart and the field's type check sees both.
+        keys: dict[str, list[Any]] = {}
+        spelled: dict[str, list[str]] = {}
+        flat: list[list[tuple[str, str]]] = []
+        for k, entry in enumerate(entries, start=1):
+            if not isinstance(entry, dict):
+                raise self.fail(f"readings[{k}]", "must be a table of open point = value")
+            pairs: list[tuple[str, str]] = []
+            for raw_key, value in _flatten(entry):
+                key = _canonical(raw_key)
+                if any(key == seen for seen, _ in pairs):
+                    raise self.fail(f"readings[{k}]", f"{raw_key} is set twice")
+                text = json.dumps(value)
+                if text not in spelled.setdefault(key, []):
+                    spelled[key].append(text)
+                    keys.setdefault(key, []).append(value)
+                pairs.append((key, text))
+            flat.append(pairs)
+        factors = self.factors(base, domains, table=keys, where="readings")
+        index = {f.key: i for i, f in enumerate(factors)}
+        listed = tuple(
+            tuple((index[key], spelled[key].index(text)) for key, text in pairs) for pairs in flat
+        )
+        return factors, listed
 
     def point_factor(self, where: str, key: str, values: Any, base: Reading) -> Factor:
         try:
@@ -479,6 +559,18 @@ _KIND_WORDS = {
 }
 
 
+def _canonical(key: str) -> str:
+    # one spelling per factor in list mode: group.name, robot_cells.<DOMAIN in capitals>
+    group, _, rest = key.partition(".")
+    if group == "robot_cells":
+        return f"robot_cells.{rest.strip().upper()}" if rest else key
+    try:
+        op = resolve(key)
+    except KeyError:
+        return key  # reported by the factor's own checks
+    return f"{op.group}.{op.name}"
+
+
 def _field_kind(op: OpenPoint) -> str:
     owner = type(LITERAL.options(op.group)) if op.group in option_groups() else DynamicsConfig
     kind = {f.name: f.type for f in dataclasses.fields(owner)}[op.name]
@@ -520,6 +612,61 @@ def _cell_pair(value: Any) -> tuple[tuple[int, int], tuple[int, int]] | None:
 
 
 # -------------------------------------------------------------------------- the sample design
+
+
+def list_grid_text(
+    readings: Sequence[Reading],
+    *,
+    base: str,
+    domains: Sequence[str],
+    approaches: Sequence[str],
+    runs: int,
+    episodes: int,
+    window: int,
+    seed: int,
+    comment: str = "",
+) -> str:
+    """A ``mode = "list"`` grid file that runs exactly these ``readings``: each one's
+    departures from the ``base`` reading as a ``[[readings]]`` table (open points as
+    ``group.name``, robot cells as ``robot_cells.<DOMAIN>``).  :func:`load_grid` reads it
+    back to the same readings (the same :func:`reading_id`); ``comment`` opens the file."""
+    start = get_reading(base)
+    start_fields = start.fields()
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    lines += [
+        f"domains = {_toml(list(domains))}",
+        f"approaches = {_toml(list(approaches))}",
+        f"runs = {runs}",
+        f"episodes = {episodes}",
+        f"window = {window}",
+        f"seed = {seed}",
+        f'base = "{start.name}"',
+        'mode = "list"',
+    ]
+    for reading in readings:
+        lines += ["", "[[readings]]"]
+        for key, value in reading.fields().items():
+            if key != "robot_cells" and value != start_fields[key]:
+                lines.append(f'"{key}" = {_toml(value)}')
+        for name in DOMAIN_NAMES:
+            own, theirs = reading.domain(name), start.domain(name)
+            if own.starts != theirs.starts:
+                pair = [[int(x) for x in own.coords[s]] for s in own.starts]
+                lines.append(f'"robot_cells.{name}" = {_toml(pair)}')
+    return "\n".join(lines) + "\n"
+
+
+def _toml(value: Any) -> str:
+    # the few TOML values a reading holds: booleans, numbers, strings and lists of them
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")
 
 
 def latin_hypercube(levels: Sequence[int], size: int, seed: int) -> np.ndarray:
