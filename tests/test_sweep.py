@@ -580,3 +580,20 @@ def test_each_bad_list_grid_gives_one_clear_error(tmp_path, text, key, problem):
     message = str(err.value)
     assert message.startswith(f"{path}: {key}: "), message
     assert problem in message and "\n" not in message
+
+
+def test_a_grid_reuses_the_cells_of_another_sweep_with_the_same_bytes(tmp_path):
+    # sweep A holds IL and IDL; B adds JSAL and takes A's cells (IDL's degrees too)
+    a = write(tmp_path, SMALL.replace('["IL", "JSAL"]', '["IL", "IDL"]'), "a.toml")
+    run_sweep(load_grid(a), tmp_path / "a", progress=False)
+    both = SMALL.replace('["IL", "JSAL"]', '["IL", "JSAL", "IDL"]')
+    fresh = run_sweep(load_grid(write(tmp_path, both, "b.toml")), tmp_path / "b", progress=False)
+    reusing = both.replace("seed = 7\n", 'seed = 7\nreuse = ["a"]\n')
+    result = run_sweep(
+        load_grid(write(tmp_path, reusing, "c.toml")), tmp_path / "c", progress=False
+    )
+    assert fresh.ran == 6 and result.ran == 2 and result.reused == 4  # only JSAL ran
+    for name in (*OUTPUTS, "degrees.csv", "independent_degrees.csv"):
+        assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes(), name
+    with pytest.raises(SweepError, match="reuse: nowhere: no such folder"):
+        load_grid(write(tmp_path, both.replace("seed = 7\n", 'seed = 7\nreuse = ["nowhere"]\n')))

@@ -34,7 +34,10 @@ robot cells), the protocol and seed, the dynamics except the Step metric (which 
 the stored ``steps_max`` / ``steps_mean``), and only the option group that the approach
 reads (IDL's options for IDL, none for IL and JSAL).  So readings that differ only in IDL's
 options share their IL and JSAL runs, a reading that differs only in ``metric.step_metric``
-shares all of them, an interrupted sweep resumes, and an extended grid runs only what is new.
+shares all of them, an interrupted sweep resumes, and an extended grid runs only what is
+new.  A grid's ``reuse`` key names other sweeps' folders whose stored cells it takes instead
+of running them (the one-at-a-time screens' IL and JSAL cells for their tables on every
+cell).
 A reading is named by :func:`reading_id`, a hash of its fields.
 
 **Independent degrees.**  The cells of IDL and CL also keep their mean independent degree
@@ -103,6 +106,7 @@ GRID_KEYS = (
     "window",
     "factors",
     "readings",
+    "reuse",
 )
 MODES = ("grid", "sample", "oat", "list")
 
@@ -187,6 +191,8 @@ class Grid:
         factors: what varies, in the file's order (in ``list`` mode, every value that a
             listed reading sets).
         listed: ``list`` mode's readings, each as (factor index, value index) pairs.
+        reuse: other sweeps' output folders whose stored runs this sweep may take instead
+            of running them (the same run key: the same code, cell, protocol and seed).
     """
 
     path: Path
@@ -202,6 +208,7 @@ class Grid:
     sample_seed: int | None = None
     factors: tuple[Factor, ...] = ()
     listed: tuple[tuple[tuple[int, int], ...], ...] = ()
+    reuse: tuple[Path, ...] = ()
 
     @property
     def params(self) -> Parameters:
@@ -375,6 +382,7 @@ class _GridReader:
             sample_seed=sample_seed,
             factors=factors,
             listed=listed,
+            reuse=self.reuse(),
         )
         if size is not None and size > grid.combinations:
             raise self.fail(
@@ -451,6 +459,19 @@ class _GridReader:
             if twin is not None:
                 raise self.fail(where, f"the same open point as {prefix}.{twin.key}")
             out.append(factor)
+        return tuple(out)
+
+    def reuse(self) -> tuple[Path, ...]:
+        """``reuse``: folders (relative to the grid file's) of other sweeps to take runs from."""
+        value = self.raw.get("reuse", [])
+        if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+            raise self.fail("reuse", "must be a list of folder names (other sweeps' --out)")
+        out = []
+        for v in value:
+            folder = (self.path.parent / v).resolve()
+            if not folder.is_dir():
+                raise self.fail("reuse", f"{v}: no such folder (relative to {self.path.parent})")
+            out.append(folder)
         return tuple(out)
 
     def listed(
@@ -921,6 +942,11 @@ class _DegreeStore:
         self.keys = set(self.frame["run_key"])
         self.new: list[pd.DataFrame] = []
 
+    def adopt(self, key: str, rows: pd.DataFrame) -> None:
+        """Take a cell's stored degrees from another sweep's file."""
+        self.new.append(rows)
+        self.keys.add(key)
+
     def add(self, key: str, results: list[RunSummary]) -> None:
         xs = [r.independent_degree for r in results if r.independent_degree is not None]
         if xs:
@@ -947,6 +973,41 @@ class _DegreeStore:
         self.frame = frame.drop(columns="_rank").reset_index(drop=True)
         self.new = []
         write_csv_atomic(self.frame, self.path)
+
+
+def _adopt(
+    other: Path,
+    store: _RunStore,
+    degrees: _DegreeStore,
+    first: Mapping[str, tuple[int, str, str]],
+    ids: Sequence[str],
+    runs: int,
+) -> None:
+    """Take from another sweep's folder the whole cells that this sweep needs and lacks (with
+    their degrees, for IDL and CL), as if they had run here: the rows name this grid's first
+    reading of the cell, so the files are the same bytes as without reuse."""
+    if not (other / "runs.csv").exists():
+        return
+    theirs = _read_runs(other / "runs.csv")
+    wanted = theirs["run_key"].isin([k for k in first if k not in store.complete])
+    theirs = theirs[wanted]
+    their_degrees = pd.DataFrame(columns=list(DEGREE_COLUMNS))
+    if (other / "degrees.csv").exists():
+        their_degrees = pd.read_csv(
+            other / "degrees.csv", dtype={"run_key": str}, keep_default_na=False, na_values=[""]
+        )
+    with_degrees = set(their_degrees["run_key"])
+    for key, rows in theirs.groupby("run_key", sort=False):
+        key = str(key)
+        if rows["run"].nunique() != runs or len(rows) != runs:
+            continue
+        ri, _, approach = first[key]
+        if _has_degrees(approach):
+            if key not in with_degrees:
+                continue
+            if key not in degrees.keys:
+                degrees.adopt(key, their_degrees[their_degrees["run_key"] == key])
+        store.add(rows.assign(reading_id=ids[ri]).reset_index(drop=True))
 
 
 def _has_degrees(approach: str) -> bool:
@@ -1148,6 +1209,8 @@ def run_sweep(
     first: dict[str, tuple[int, str, str]] = {}  # the first cell (and reading) of each key
     for cell, k in zip(cells, keys):
         first.setdefault(k, cell)
+    for other in grid.reuse:
+        _adopt(other, store, degrees, first, ids, grid.runs)
     # a cell is stored when its runs are, and (for IDL and CL) its degrees too
     missing = [
         k
