@@ -20,7 +20,7 @@ import pandas as pd
 from scipy import stats
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
-from coordlearn.experiment.readings import get_reading
+from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.params import Parameters
 from coordlearn.paths import results_dir
@@ -95,11 +95,12 @@ def _value(table: pd.DataFrame, domain: str, approach: str, col: str) -> float:
     return float(hit[col].iloc[0]) if len(hit) else float("nan")
 
 
-def conflict_cells(domain_name: str, reading: str = "identified") -> np.ndarray:
+def conflict_cells(domain_name: str, reading: str | Reading = "identified") -> np.ndarray:
     """Cells that lie on a shortest path of robot 1 and on a shortest path of robot 2: where
     the two robots can meet when both take a shortest route (the doorway of HG, the tunnel
     of TTG, ...)."""
-    dom = get_reading(reading).domain(domain_name)
+    setting = reading if isinstance(reading, Reading) else get_reading(reading)
+    dom = setting.domain(domain_name)
     d = dom.distances
     on = []
     for i in (0, 1):
@@ -112,11 +113,18 @@ def conflict_cells(domain_name: str, reading: str = "identified") -> np.ndarray:
 class Evidence:
     """What a claim is judged on: a summary table shaped like Tables II and III, the learnt
     independent degrees (an empty frame where there are none) and the name of the reading
-    both come from (``paper`` for the paper's own tables)."""
+    both come from (``paper`` for the paper's own tables); ``setting`` is the reading itself
+    where it is not one of the named ones (a reading of a sweep), for its robot cells."""
 
     table: pd.DataFrame
     degrees: pd.DataFrame
     reading: str
+    setting: Reading | None = None
+
+    @property
+    def where(self) -> str | Reading:
+        """The reading whose maps (robot cells) the evidence comes from."""
+        return self.setting if self.setting is not None else self.reading
 
 
 @dataclass(frozen=True)
@@ -258,7 +266,7 @@ def _dependence_at_conflicts(e: Evidence) -> tuple[bool, str]:
         if g.empty:
             return False, "no IDL degrees"
         dep = 1.0 - g.set_index("cell")["independent_degree"]
-        cells = conflict_cells(d, e.reading)
+        cells = conflict_cells(d, e.where)
         inside, outside = dep.loc[cells].mean(), dep.drop(index=cells).mean()
         ok &= inside > outside
         parts.append(f"{d} {inside:.2f} vs {outside:.2f}")
@@ -472,7 +480,7 @@ def _why_degrees(e: Evidence, conflict: bool) -> str:
         g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
         dep = 1.0 - g.set_index("cell")["independent_degree"]
         if conflict:
-            cells = conflict_cells(d, e.reading)
+            cells = conflict_cells(d, e.where)
             parts.append(
                 f"{d}: {len(cells)} shared cells, peak {dep.max():.2f} "
                 f"{'on' if dep.idxmax() in set(cells) else 'off'} them"

@@ -1,0 +1,117 @@
+"""The multiverse's verdicts (coordlearn.paper.robust_claims): a sweep's readings judged like
+chapter 8's two readings, counted per claim, per factor level and per single change."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from coordlearn.experiment.readings import get_reading
+from coordlearn.experiment.sweep import reading_id
+from coordlearn.paper import compare
+from coordlearn.paper import robust_claims as rc
+from coordlearn.paper.compare import CLAIMS
+
+NAMES = ("literal", "identified")
+
+
+@pytest.fixture(scope="module")
+def as_sweep(tmp_path_factory):
+    """The committed results of the two named readings, written as one sweep's files."""
+    folder = tmp_path_factory.mktemp("sweep")
+    rows, sums, degs = [], [], []
+    for name in NAMES:
+        r = get_reading(name)
+        rid = reading_id(r)
+        rows.append({"reading_id": rid, "name": name, **r.fields()})
+        sums.append(compare.load_summary(name).assign(reading_id=rid))
+        xi = compare.load_degrees(name).drop(columns=["row", "col"])
+        degs.append(xi.assign(reading_id=rid))
+    pd.DataFrame(rows).to_csv(folder / "readings.csv", index=False)
+    summary = pd.concat(sums)
+    summary[["reading_id", *summary.columns[:-1]]].to_csv(folder / "summary.csv", index=False)
+    pd.concat(degs).to_csv(folder / "independent_degrees.csv", index=False)
+    return folder
+
+
+def test_a_sweeps_readings_get_chapter_8s_verdicts(as_sweep):
+    readings, summary, degrees = rc.load_sweep(as_sweep)
+    found = rc.evidence(readings, summary, degrees)
+    assert list(found) == [reading_id(get_reading(n)) for n in NAMES]
+    table = rc.verdicts(found)
+    chapter_8 = compare.evaluate_claims(
+        {n: compare.load_summary(n) for n in NAMES}, {n: compare.load_degrees(n) for n in NAMES}
+    )
+    for name in NAMES:
+        mine = table[table["reading_id"] == reading_id(get_reading(name))]
+        assert mine["holds"].tolist() == (chapter_8[name] == "holds").tolist()
+        assert mine["numbers"].tolist() == chapter_8[f"{name}_numbers"].tolist()
+    shares = rc.robust_shares(table)
+    assert shares["claim"].tolist() == [c.key for c in CLAIMS]
+    both = (chapter_8["literal"] == "holds").astype(int) + (chapter_8["identified"] == "holds")
+    assert shares["holds"].tolist() == both.tolist()
+    assert (shares["share"] == both / 2).all()
+
+
+def test_a_reading_missing_a_cell_is_not_judged(as_sweep):
+    readings, summary, degrees = rc.load_sweep(as_sweep)
+    literal = reading_id(get_reading("literal"))
+    cut = summary.drop(index=summary.index[(summary["reading_id"] == literal)][:1])
+    assert rc.whole_readings(cut) == [reading_id(get_reading("identified"))]
+    assert list(rc.evidence(readings, cut, degrees)) == rc.whole_readings(cut)
+
+
+def test_table_ranges_count_the_paper_inside_our_range_or_its_interval(as_sweep):
+    _, summary, _ = rc.load_sweep(as_sweep)
+    ids = summary["reading_id"].unique().tolist()
+    ranges = rc.table_ranges(summary, ids, columns=("reward",))
+    assert len(ranges) == 45
+    hg = ranges[(ranges["domain"] == "HG") & (ranges["approach"] == "IL")].iloc[0]
+    ours = summary[(summary["domain"] == "HG") & (summary["approach"] == "IL")]["reward"]
+    assert (hg["low"], hg["high"]) == (ours.min(), ours.max())
+    paper = compare.paper_tables()
+    p = paper[(paper["domain"] == "HG") & (paper["approach"] == "IL")].iloc[0]
+    inside = hg["low"] - p["reward_ci95"] <= p["reward"] <= hg["high"] + p["reward_ci95"]
+    assert hg["inside"] == inside
+
+
+VERDICTS = pd.DataFrame(
+    {
+        "reading_id": ["a", "b", "c", "d"] * 2,
+        "claim": ["idl_beats_il"] * 4 + ["step_order"] * 4,
+        "holds": [True, True, False, True, False, False, False, True],
+        "numbers": [""] * 8,
+    }
+)
+READINGS = pd.DataFrame(
+    {
+        "reading_id": ["a", "b", "c", "d"],
+        "name": ["base", "step_cap=250", "step_cap=500", "tie_break=first"],
+        "environment.step_cap": [1000, 250, 500, 1000],
+    }
+)
+
+
+def test_shares_per_level_and_the_changes_that_flip_a_claim():
+    by_level = rc.shares_by_level(VERDICTS, READINGS, ["environment.step_cap"])
+    il = by_level[by_level["claim"] == "idl_beats_il"].set_index("level")
+    assert il.loc["1000", "readings"] == 2 and il.loc["1000", "share"] == 1.0
+    assert il.loc["500", "share"] == 0.0 and il.loc["250", "share"] == 1.0
+    f = rc.flips(VERDICTS, READINGS, "base").set_index("claim")
+    assert f.loc["idl_beats_il", "at base"] == "holds"
+    assert f.loc["idl_beats_il", "changes that flip it"] == "step_cap=500"
+    assert f.loc["step_order", "changes that flip it"] == "tie_break=first"
+    assert (f["of"] == 3).all()
+    with pytest.raises(KeyError, match="no reading named 'other'"):
+        rc.flips(VERDICTS, READINGS, "other")
+
+
+def test_margins_agree_with_their_claims_verdicts(as_sweep):
+    readings, summary, degrees = rc.load_sweep(as_sweep)
+    found = rc.evidence(readings, summary, degrees)
+    m = rc.margins(found, dict(zip(readings["reading_id"], readings["name"])))
+    v = rc.verdicts(found).set_index(["reading_id", "claim"])["holds"]
+    for _, row in m.iterrows():
+        assert row["holds"] == v[(row["reading_id"], row["claim"])]
+    with pytest.raises(KeyError, match="no margin"):
+        rc.get_margin("il_good_large")
