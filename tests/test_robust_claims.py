@@ -115,3 +115,41 @@ def test_margins_agree_with_their_claims_verdicts(as_sweep):
         assert row["holds"] == v[(row["reading_id"], row["claim"])]
     with pytest.raises(KeyError, match="no margin"):
         rc.get_margin("il_good_large")
+
+
+def test_departures_name_the_changed_fields_and_robot_cells():
+    from coordlearn.paper import robustness
+
+    readings = READINGS.assign(
+        robot_cells=["", "", '{"SUNY": [[1, 2], [7, 2]]}', ""],
+        **{"baselines.tie_break": ["random", "random", "random", "first"]},
+    )
+    changed = robustness.departures(readings, "base")
+    assert changed == {
+        "a": [],
+        "b": ["environment.step_cap"],
+        "c": ["environment.step_cap", "robot_cells.SUNY"],
+        "d": ["baselines.tie_break"],
+    }
+    with pytest.raises(KeyError, match="no reading named 'x'"):
+        robustness.departures(readings, "x")
+
+
+def test_a_specification_curve_sorts_the_readings_and_marks_the_threshold(as_sweep):
+    from coordlearn.paper import robustness
+
+    readings, summary, degrees = rc.load_sweep(as_sweep)
+    found = rc.evidence(readings, summary, degrees)
+    m = rc.margins(found, dict(zip(readings["reading_id"], readings["name"])))
+    margin = rc.get_margin("idl_near_jsal")
+    fig = robustness.spec_curve(m, readings, margin, base="identified")
+    top, bottom = fig.axes
+    values = top.collections[0].get_offsets()[:, 1]
+    assert list(values) == sorted(m.loc[m["claim"] == "idl_near_jsal", "value"])
+    assert [line.get_ydata()[0] for line in top.get_lines()] == [margin.threshold]
+    # the literal reading departs from the identified one in several open points
+    assert len(bottom.get_yticks()) == len(
+        robustness.departures(readings, "identified")[
+            readings.loc[readings["name"] == "literal", "reading_id"].iloc[0]
+        ]
+    )

@@ -646,11 +646,13 @@ def list_grid_text(
     window: int,
     seed: int,
     comment: str = "",
+    reuse: Sequence[str] = (),
 ) -> str:
     """A ``mode = "list"`` grid file that runs exactly these ``readings``: each one's
     departures from the ``base`` reading as a ``[[readings]]`` table (open points as
     ``group.name``, robot cells as ``robot_cells.<DOMAIN>``).  :func:`load_grid` reads it
-    back to the same readings (the same :func:`reading_id`); ``comment`` opens the file."""
+    back to the same readings (the same :func:`reading_id`); ``comment`` opens the file and
+    ``reuse`` names other sweeps' folders (relative to the file's) to take stored cells from."""
     start = get_reading(base)
     start_fields = start.fields()
     lines = [f"# {line}".rstrip() for line in comment.splitlines()]
@@ -664,6 +666,8 @@ def list_grid_text(
         f'base = "{start.name}"',
         'mode = "list"',
     ]
+    if reuse:
+        lines.append(f"reuse = {_toml(list(reuse))}")
     for reading in readings:
         lines += ["", "[[readings]]"]
         for key, value in reading.fields().items():

@@ -8,6 +8,7 @@ says how far each single change moves the fit from the base reading.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from coordlearn.experiment import multiverse as mv
-from coordlearn.paper import plotting
+from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
 
 
@@ -100,4 +101,94 @@ def score_curve(table: pd.DataFrame, marks: dict[str, str], width: float = 7.0) 
     return fig
 
 
-__all__ = ["factor_effects", "score_curve", "screen_scores", "sweep_dir", "worst_rows"]
+def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
+    """Per reading of a sweep's ``readings.csv`` (by id): the fields in which it departs from
+    the reading named ``base`` (open points as ``group.name``, robot cells as
+    ``robot_cells.<DOMAIN>``)."""
+    rows = readings.set_index("reading_id")
+    ref = rows.loc[rows["name"] == base]
+    if ref.empty:
+        raise KeyError(f"no reading named {base!r} in the sweep")
+    ref_row = ref.iloc[0]
+    fields = [c for c in rows.columns if c not in ("name", "robot_cells")]
+
+    def cells(text: str) -> dict[str, object]:
+        return json.loads(text) if text else {}
+
+    ref_cells = cells(ref_row["robot_cells"])
+    out: dict[str, list[str]] = {}
+    for rid, row in rows.iterrows():
+        changed = [f for f in fields if str(row[f]) != str(ref_row[f])]
+        own = cells(row["robot_cells"])
+        changed += [
+            f"robot_cells.{d}"
+            for d in sorted(set(own) | set(ref_cells))
+            if own.get(d) != ref_cells.get(d)
+        ]
+        out[str(rid)] = changed
+    return out
+
+
+def spec_curve(
+    table: pd.DataFrame,
+    readings: pd.DataFrame,
+    margin: robust_claims.Margin,
+    base: str,
+    width: float = 7.0,
+) -> Figure:
+    """A specification curve of one headline claim (Simonsohn, Simmons & Nelson 2020): every
+    reading's margin (:func:`robust_claims.margins`), sorted, coloured by the verdict, with the
+    claim's threshold; below it, which open points each reading changes from ``base``."""
+    rows = table[table["claim"] == margin.claim].sort_values(["value", "name"])
+    rows = rows.reset_index(drop=True)
+    changed = departures(readings, base)
+    used = sorted({f for rid in rows["reading_id"] for f in changed[rid]})
+    height = 2.2 + 0.16 * max(len(used), 1)
+    fig = Figure(figsize=(width, height), layout="constrained")
+    top, bottom = fig.subplots(
+        2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 0.16 * max(len(used), 1)]}
+    )
+    x = np.arange(len(rows))
+    colors = np.where(rows["holds"], HOLDS_COLOR, FAILS_COLOR)
+    top.scatter(x, rows["value"], c=colors, s=14, zorder=3)
+    at_base = rows.index[rows["name"] == base]
+    if len(at_base):
+        i = int(at_base[0])
+        top.scatter(
+            [i],
+            [rows.loc[i, "value"]],
+            s=60,
+            facecolors="none",
+            edgecolors="black",
+            zorder=4,
+            label=base,
+        )
+        top.legend(loc="best", frameon=False, fontsize=8)
+    top.axhline(margin.threshold, color="black", lw=0.8, ls="--")
+    top.set_ylabel(margin.label, fontsize=8)
+    top.grid(alpha=0.3)
+    for j, field in enumerate(used):
+        hits = [k for k, rid in enumerate(rows["reading_id"]) if field in changed[rid]]
+        bottom.scatter(hits, [j] * len(hits), s=8, color="#4a4a4a", marker="s")
+    bottom.set_yticks(range(len(used)), [f.split(".", 1)[-1] for f in used], fontsize=7)
+    bottom.set_ylim(-0.5, len(used) - 0.5)
+    bottom.invert_yaxis()
+    bottom.set_xlabel(f"readings, sorted by the margin ({len(rows)})")
+    bottom.grid(alpha=0.2)
+    return fig
+
+
+#: Colours of a specification curve: the claim holds, the claim fails.
+HOLDS_COLOR = "#2ca02c"
+FAILS_COLOR = "#bbbbbb"
+
+
+__all__ = [
+    "departures",
+    "factor_effects",
+    "score_curve",
+    "screen_scores",
+    "spec_curve",
+    "sweep_dir",
+    "worst_rows",
+]

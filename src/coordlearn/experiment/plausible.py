@@ -1,0 +1,219 @@
+"""From the baseline screens to the plausible set: the grid files of the multiverse's steps 2
+and 3 (which readings to re-run with a second seed, and which to run on all 45 cells).
+
+The screens (:data:`SCREENS`: one factor at a time around each named reading, and a Latin
+hypercube sample) score every reading against the paper's IL and JSAL rows under the three
+objectives of :mod:`coordlearn.experiment.multiverse`.  Then::
+
+    python -m coordlearn.experiment.plausible noise   # writes data/sweep/noise.toml
+    coordlearn sweep data/sweep/noise.toml --out data/sweep/noise --jobs 2
+    python -m coordlearn.experiment.plausible set     # writes data/sweep/plausible.toml
+    coordlearn sweep data/sweep/plausible.toml --out data/sweep/plausible --jobs 2
+
+``noise`` lists the best readings (the union of the :data:`TOP` best under each objective)
+for a re-run of the 18 baseline cells under master seed :data:`NOISE_SEED`; the largest
+change of a reading's score between the two seeds is the objective's noise.  ``set`` lists
+the plausible set, every reading that no objective puts further than its noise from the best
+(:func:`multiverse.plausible`), for a run on all 45 cells.  When that set is smaller than
+:data:`MIN_PLAUSIBLE` it is filled up to that size with the next readings in the order of
+their worst rank over the objectives: a rule of this reproduction (the issue asks for at
+least 30 readings), stated in the file and in the book.  CL's and IDL's rows choose nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.readings import Reading, reading_from_row
+from coordlearn.experiment.sweep import list_grid_text
+from coordlearn.learners import approach_names
+from coordlearn.paths import data_dir
+
+#: The baseline screens (folders of ``data/sweep``), in the order their readings are pooled.
+SCREENS = ("screen-identified", "screen-literal", "screen-sample")
+#: The sweeps whose stored cells the plausible set's grid reuses.
+TABLES = ("tables-identified", "tables-literal")
+#: The best readings per objective that are re-run with the second seed.
+TOP = 10
+#: The second master seed (the screens ran with seed 0).
+NOISE_SEED = 1
+#: The least number of readings run on all 45 cells (the issue's "at least 30").
+MIN_PLAUSIBLE = 30
+#: The paper's protocol: 25 runs of 10,000 episodes, the last 2,000 averaged.
+RUNS, EPISODES, WINDOW = 25, 10_000, 2_000
+
+
+class PlausibleError(ValueError):
+    """A screen or the noise sweep is missing or incomplete (one line, naming the command)."""
+
+
+def sweep_folder(name: str) -> Path:
+    """``data/sweep/<name>``."""
+    return data_dir() / "sweep" / name
+
+
+def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The screens' ``readings.csv`` and ``summary.csv`` together, each reading once (a
+    reading in two screens has the same runs in both: the same run keys)."""
+    readings, summaries = [], []
+    for name in screens:
+        folder = sweep_folder(name)
+        if not (folder / "summary.csv").exists():
+            raise PlausibleError(
+                f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
+                f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
+            )
+        readings.append(pd.read_csv(folder / "readings.csv", keep_default_na=False))
+        summaries.append(pd.read_csv(folder / "summary.csv"))
+    r = pd.concat(readings, ignore_index=True).drop_duplicates("reading_id")
+    s = pd.concat(summaries, ignore_index=True)
+    s = s.drop_duplicates(["reading_id", "domain", "approach"])
+    return r.reset_index(drop=True), s.reset_index(drop=True)
+
+
+def scored(readings: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
+    """Every reading's scores and ranks under each objective, with its name, best first."""
+    table = mv.scores(mv.misfits(summary))
+    table = table.merge(readings[["reading_id", "name"]], on="reading_id")
+    return table.sort_values(["mean_z", "name"]).reset_index(drop=True)
+
+
+def worst_rank(table: pd.DataFrame) -> pd.Series:
+    """Per reading, its worst rank over the objectives (1 = best under every objective)."""
+    return table[[f"rank_{o.key}" for o in mv.OBJECTIVES]].max(axis=1)
+
+
+def best_readings(table: pd.DataFrame, top: int = TOP) -> list[str]:
+    """The union of the ``top`` best readings under each objective, by worst rank."""
+    keep = pd.Series(False, index=table.index)
+    for o in mv.OBJECTIVES:
+        keep |= table[f"rank_{o.key}"] <= top
+    chosen = table[keep].assign(_worst=worst_rank(table)[keep])
+    return chosen.sort_values(["_worst", "mean_z", "name"])["reading_id"].tolist()
+
+
+def plausible_ids(
+    table: pd.DataFrame, noise: dict[str, float], minimum: int = MIN_PLAUSIBLE
+) -> tuple[list[str], int]:
+    """The plausible set (:func:`multiverse.plausible`) by worst rank, filled up to
+    ``minimum`` readings with the next ones in the order of their worst rank; and how many
+    of them are plausible in the strict sense."""
+    strict = mv.plausible(table, noise)["reading_id"].tolist()
+    ordered = table.assign(_worst=worst_rank(table)).sort_values(["_worst", "mean_z", "name"])
+    ids = [rid for rid in ordered["reading_id"] if rid in set(strict)]
+    for rid in ordered["reading_id"]:
+        if len(ids) >= minimum:
+            break
+        if rid not in ids:
+            ids.append(rid)
+    return ids, len(strict)
+
+
+def readings_of(readings: pd.DataFrame, ids: Sequence[str]) -> list[Reading]:
+    rows = readings.set_index("reading_id")
+    return [reading_from_row(rows.loc[i].to_dict(), name=str(rows.loc[i, "name"])) for i in ids]
+
+
+def noise_grid(screens: Sequence[str] = SCREENS, top: int = TOP) -> str:
+    """The grid file of the noise sweep (the best readings, the 18 baseline cells, seed 1)."""
+    readings, summary = pooled(screens)
+    table = scored(readings, summary)
+    ids = best_readings(table, top)
+    comment = (
+        f"The multiverse's noise sweep: the {len(ids)} readings among the {top} best under\n"
+        f"each objective of the {len(table)} readings of the screens ({', '.join(screens)}),\n"
+        f"on the 18 IL and JSAL cells under a second master seed ({NOISE_SEED}).\n"
+        "Written by: python -m coordlearn.experiment.plausible noise\n"
+        "  coordlearn sweep data/sweep/noise.toml --out data/sweep/noise --jobs 2"
+    )
+    return list_grid_text(
+        readings_of(readings, ids),
+        base="identified",
+        domains=SMALL_DOMAINS + LARGE_DOMAINS,
+        approaches=mv.BASELINES,
+        seed=NOISE_SEED,
+        comment=comment,
+        runs=RUNS,
+        episodes=EPISODES,
+        window=WINDOW,
+    )
+
+
+def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.DataFrame]:
+    """Per objective, the largest score change between the two seeds (and the table of both
+    seeds' scores), from the committed noise sweep."""
+    folder = sweep_folder("noise")
+    if not (folder / "summary.csv").exists():
+        raise PlausibleError(
+            f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
+            "data/sweep/noise.toml --out data/sweep/noise --jobs 2"
+        )
+    readings, summary = pooled(screens)
+    first = scored(readings, summary)
+    second = mv.scores(mv.misfits(pd.read_csv(folder / "summary.csv")))
+    both = first.merge(second, on="reading_id", suffixes=("", "_2"))
+    return mv.score_noise(first, second), both
+
+
+def plausible_grid(screens: Sequence[str] = SCREENS) -> str:
+    """The grid file of the plausible set on all 45 cells (seed 0, reusing stored cells)."""
+    noise, _ = noise_of(screens)
+    readings, summary = pooled(screens)
+    table = scored(readings, summary)
+    ids, strict = plausible_ids(table, noise)
+    filled = len(ids) - strict
+    comment = (
+        f"The multiverse's plausible set on all 45 cells: {strict} of the {len(table)} screened\n"
+        "readings lie within the noise of the best under every objective ("
+        + ", ".join(f"{k} {v:.2f}" for k, v in noise.items())
+        + ")"
+        + (
+            f";\nthe next {filled} by worst rank fill it to {MIN_PLAUSIBLE} (a rule of this "
+            "reproduction).\n"
+            if filled
+            else ".\n"
+        )
+        + "Written by: python -m coordlearn.experiment.plausible set\n"
+        "  coordlearn sweep data/sweep/plausible.toml --out data/sweep/plausible --jobs 2"
+    )
+    return list_grid_text(
+        readings_of(readings, ids),
+        base="identified",
+        domains=SMALL_DOMAINS + LARGE_DOMAINS,
+        approaches=approach_names(),
+        seed=0,
+        comment=comment,
+        reuse=[*screens, *TABLES],
+        runs=RUNS,
+        episodes=EPISODES,
+        window=WINDOW,
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m coordlearn.experiment.plausible",
+        description="write the grid file of the noise sweep or of the plausible set",
+    )
+    ap.add_argument("step", choices=("noise", "set"))
+    args = ap.parse_args(argv)
+    try:
+        text = noise_grid() if args.step == "noise" else plausible_grid()
+    except PlausibleError as exc:
+        print(f"coordlearn: {exc}", file=sys.stderr)
+        return 2
+    path = sweep_folder("noise.toml" if args.step == "noise" else "plausible.toml")
+    path.write_text(text, encoding="utf-8")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
