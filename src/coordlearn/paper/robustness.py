@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -101,6 +102,78 @@ def score_curve(table: pd.DataFrame, marks: dict[str, str], width: float = 7.0) 
     return fig
 
 
+class SweepClaims(NamedTuple):
+    """A sweep on all 45 cells, judged: its readings and summary, the evidence per whole
+    reading, every claim's verdict per reading and the headline claims' margins."""
+
+    readings: pd.DataFrame
+    summary: pd.DataFrame
+    evidence: dict[str, robust_claims.Evidence]
+    verdicts: pd.DataFrame
+    margins: pd.DataFrame
+
+
+def sweep_claims(name: str, folder: str | Path | None = None) -> SweepClaims:
+    """Read a committed sweep (``data/sweep/<name>``) and judge every claim on each of its
+    whole readings (:mod:`coordlearn.paper.robust_claims`)."""
+    readings, summary, degrees = robust_claims.load_sweep(folder or sweep_dir(name))
+    found = robust_claims.evidence(readings, summary, degrees)
+    names = dict(zip(readings["reading_id"], readings["name"]))
+    return SweepClaims(
+        readings,
+        summary,
+        found,
+        robust_claims.verdicts(found),
+        robust_claims.margins(found, names),
+    )
+
+
+def margin_summary(claims: SweepClaims) -> pd.DataFrame:
+    """Per headline claim: its threshold, the lowest and highest margin over the readings,
+    and the share of readings under which it holds."""
+    rows = []
+    for m in robust_claims.MARGINS:
+        g = claims.margins[claims.margins["claim"] == m.claim]
+        rows.append(
+            {
+                "claim": m.claim,
+                "holds if": f"{'>' if m.above else '<='} {m.threshold:g}",
+                "lowest": float(g["value"].min()),
+                "highest": float(g["value"].max()),
+                "share": float(g["holds"].mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
+    """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
+    under the base reading and the share of the sweep's readings under which it holds."""
+    out = pd.DataFrame({"claim": [c.key for c in robust_claims.CLAIMS]})
+    for base, claims in sides.items():
+        v = claims.verdicts
+        names = claims.readings.set_index("reading_id")["name"]
+        at_base = v[v["reading_id"].map(names) == base].set_index("claim")["holds"]
+        share = robust_claims.robust_shares(v).set_index("claim")["share"]
+        out[base] = out["claim"].map(at_base.map({True: "holds", False: "fails"}))
+        out[f"{base} share"] = out["claim"].map(share)
+    return out
+
+
+def range_counts(sides: dict[str, SweepClaims]) -> pd.DataFrame:
+    """Per column of Tables II and III: how many of the paper's values lie in our range
+    over each sweep's readings (:func:`robust_claims.table_ranges`)."""
+    parts, sizes = {}, None
+    for base, claims in sides.items():
+        ranges = robust_claims.table_ranges(claims.summary, list(claims.evidence))
+        by_column = ranges.groupby("column", sort=False)["inside"]
+        parts[base] = by_column.sum().astype(int)
+        sizes = by_column.size()  # the paper's values per column (the same for every sweep)
+    out = pd.DataFrame(parts).reset_index(names="column")
+    out["of"] = out["column"].map(sizes).astype(int)
+    return out
+
+
 def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
     """Per reading of a sweep's ``readings.csv`` (by id): the fields in which it departs from
     the reading named ``base`` (open points as ``group.name``, robot cells as
@@ -142,11 +215,14 @@ def spec_curve(
     rows = table[table["claim"] == margin.claim].sort_values(["value", "name"])
     rows = rows.reset_index(drop=True)
     changed = departures(readings, base)
-    used = sorted({f for rid in rows["reading_id"] for f in changed[rid]})
-    height = 2.2 + 0.16 * max(len(used), 1)
+    # the open points in the order of readings.csv (by group), then the robot cells
+    seen = {f for rid in rows["reading_id"] for f in changed[rid]}
+    order = [c for c in readings.columns if c in seen]
+    used = order + sorted(seen - set(order))
+    height = 2.2 + 0.13 * max(len(used), 1)
     fig = Figure(figsize=(width, height), layout="constrained")
     top, bottom = fig.subplots(
-        2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 0.16 * max(len(used), 1)]}
+        2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 0.13 * max(len(used), 1)]}
     )
     x = np.arange(len(rows))
     colors = np.where(rows["holds"], HOLDS_COLOR, FAILS_COLOR)
@@ -165,7 +241,8 @@ def spec_curve(
         )
         top.legend(loc="best", frameon=False, fontsize=8)
     top.axhline(margin.threshold, color="black", lw=0.8, ls="--")
-    top.set_ylabel(margin.label, fontsize=8)
+    top.set_title(f"{margin.claim}: {margin.label}", fontsize=9)
+    top.set_ylabel("margin")
     top.grid(alpha=0.3)
     for j, field in enumerate(used):
         hits = [k for k, rid in enumerate(rows["reading_id"]) if field in changed[rid]]
@@ -184,7 +261,12 @@ FAILS_COLOR = "#bbbbbb"
 
 
 __all__ = [
+    "SweepClaims",
+    "claim_table",
     "departures",
+    "range_counts",
+    "margin_summary",
+    "sweep_claims",
     "factor_effects",
     "score_curve",
     "screen_scores",
