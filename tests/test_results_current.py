@@ -49,3 +49,25 @@ def test_committed_summary_rows_are_reproduced(reading):
     committed = pd.read_csv(results_dir(reading) / "summary.csv").set_index(["domain", "approach"])
     committed = committed.loc[ours.index]
     pd.testing.assert_frame_equal(ours, committed, check_exact=False, rtol=1e-9)
+
+
+@pytest.mark.parametrize("reading", ["identified"])
+def test_the_sweeps_base_reading_is_the_committed_table(reading):
+    # Two commands, one set of numbers: `coordlearn sweep` (the one-at-a-time tables, its
+    # base reading) and `coordlearn reproduce` (data/results) ran the same 45 cells with the
+    # same seed.  The sweep's summary is computed from its stored runs, which carry six
+    # significant digits, so the two agree to that rounding, not to the last digit.
+    import numpy as np
+
+    from coordlearn.experiment.readings import get_reading
+    from coordlearn.experiment.sweep import reading_id
+    from coordlearn.paths import data_dir
+
+    sweep = pd.read_csv(data_dir() / "sweep" / f"tables-{reading}" / "summary.csv")
+    ours = sweep[sweep["reading_id"] == reading_id(get_reading(reading))]
+    ours = ours.drop(columns="reading_id").set_index(["domain", "approach"]).sort_index()
+    committed = pd.read_csv(results_dir(reading) / "summary.csv")
+    committed = committed.set_index(["domain", "approach"]).sort_index()
+    assert ours.index.equals(committed.index) and len(ours) == 45
+    assert list(ours.columns) == list(committed.columns)
+    assert np.allclose(ours.to_numpy(), committed.to_numpy(), rtol=3e-5, atol=5e-5, equal_nan=True)
