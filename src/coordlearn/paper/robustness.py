@@ -54,6 +54,24 @@ def worst_rows(
     return m.nlargest(n, "z")[cols].reset_index(drop=True)
 
 
+def cross_validation(summary: pd.DataFrame, table: pd.DataFrame) -> pd.DataFrame:
+    """:func:`multiverse.cross_validate` of a screen's summary, with the chosen reading's
+    name (from ``table``, a :func:`screen_scores` table) and short column names."""
+    cv = mv.cross_validate(mv.misfits(summary))
+    cv = cv.merge(table[["reading_id", "name"]], on="reading_id", how="left")
+    cv = cv.rename(columns={"name": "chosen reading"})
+    cols = [
+        "objective",
+        "chosen on",
+        "chosen reading",
+        "rank there",
+        "readings",
+        "score there",
+        "best there",
+    ]
+    return cv[cols]
+
+
 def factor_effects(table: pd.DataFrame, base: str) -> pd.DataFrame:
     """For a one-at-a-time screen: per changed open point (the part of a reading's name
     before ``=``), the best and the worst change of ``mean_z`` from the base reading over
@@ -263,6 +281,7 @@ FAILS_COLOR = "#bbbbbb"
 __all__ = [
     "SweepClaims",
     "claim_table",
+    "cross_validation",
     "departures",
     "range_counts",
     "margin_summary",
