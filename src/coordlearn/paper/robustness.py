@@ -164,6 +164,18 @@ def margin_summary(claims: SweepClaims) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def robust_share_column(claims: pd.DataFrame, sweep: str) -> pd.Series:
+    """For a table with one row per claim in :data:`compare.CLAIMS`' order (chapter 8's
+    :func:`compare.claims_report`), the share of a committed sweep's whole readings under
+    which each claim holds, as text ("0.93")."""
+    judged = sweep_claims(sweep)
+    share = robust_claims.robust_shares(judged.verdicts).set_index("claim")["share"]
+    keys = [c.key for c in robust_claims.CLAIMS]
+    if len(claims) != len(keys):
+        raise ValueError(f"expected one row per claim ({len(keys)}), got {len(claims)}")
+    return pd.Series([f"{share[k]:.2f}" for k in keys], index=claims.index)
+
+
 def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
     """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
     under the base reading and the share of the sweep's readings under which it holds."""
@@ -284,6 +296,7 @@ __all__ = [
     "cross_validation",
     "departures",
     "range_counts",
+    "robust_share_column",
     "margin_summary",
     "sweep_claims",
     "factor_effects",
