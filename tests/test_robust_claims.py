@@ -153,3 +153,35 @@ def test_a_specification_curve_sorts_the_readings_and_marks_the_threshold(as_swe
             readings.loc[readings["name"] == "literal", "reading_id"].iloc[0]
         ]
     )
+
+
+def test_hinges_names_the_factor_whose_values_move_a_claim_most():
+    from coordlearn.paper import robustness
+
+    ids = [f"r{i}" for i in range(6)]
+    readings = pd.DataFrame(
+        {
+            "reading_id": ids,
+            "name": ids,
+            "environment.step_cap": [250, 250, 250, 1000, 1000, 1000],
+            "baselines.tie_break": ["first", "random"] * 3,
+            "robot_cells": ['{"SUNY": [[1, 2], [7, 2]]}', "", "", "", "", ""],
+        }
+    )
+    split = robustness.factor_columns(readings)
+    assert split["robot_cells.SUNY"].tolist() == ["[[1, 2], [7, 2]]"] + ["map"] * 5
+    # idl_beats_il holds exactly when step_cap is 1000; step_order never holds
+    holds = {"idl_beats_il": [False] * 3 + [True] * 3, "step_order": [False] * 6}
+    rows = [
+        {"reading_id": rid, "claim": c.key, "holds": holds.get(c.key, [True] * 6)[i], "numbers": ""}
+        for c in CLAIMS
+        for i, rid in enumerate(ids)
+    ]
+    verdicts = pd.DataFrame(rows)
+    claims = robustness.SweepClaims(readings, pd.DataFrame(), {}, verdicts, pd.DataFrame())
+    h = robustness.hinges(claims, min_readings=1).set_index("claim")
+    assert h.loc["idl_beats_il", "share"] == 0.5
+    assert h.loc["idl_beats_il", "hinges most on"] == "step_cap"
+    assert h.loc["idl_beats_il", "lowest"] == "0.00 (250)"
+    assert h.loc["idl_beats_il", "highest"] == "1.00 (1000)"
+    assert h.loc["step_order", "hinges most on"] == "nothing"

@@ -176,6 +176,54 @@ def robust_share_column(claims: pd.DataFrame, sweep: str) -> pd.Series:
     return pd.Series([f"{share[k]:.2f}" for k in keys], index=claims.index)
 
 
+def factor_columns(readings: pd.DataFrame) -> pd.DataFrame:
+    """A sweep's ``readings.csv`` with its ``robot_cells`` JSON split into one column per
+    domain (``robot_cells.<DOMAIN>``, the pair as text, "map" for the map file's own)."""
+    cells = readings["robot_cells"].map(lambda t: json.loads(t) if t else {})
+    domains = sorted({d for c in cells for d in c})
+    out = readings.drop(columns="robot_cells").copy()
+    for d in domains:
+        out[f"robot_cells.{d}"] = cells.map(lambda c, d=d: json.dumps(c[d]) if d in c else "map")
+    return out
+
+
+def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
+    """Per claim: its share over the sweep's readings and the factor it hinges on most, the
+    one whose values move the share most (:func:`robust_claims.shares_by_level`, values held
+    by at least ``min_readings`` readings), with the lowest and highest share over its values."""
+    table = factor_columns(claims.readings)
+    varying = [
+        c
+        for c in table.columns
+        if c not in ("reading_id", "name") and table[c].astype(str).nunique() > 1
+    ]
+    levels = robust_claims.shares_by_level(claims.verdicts, table, varying)
+    levels = levels[levels["readings"] >= min_readings]
+    share = robust_claims.robust_shares(claims.verdicts).set_index("claim")
+    rows = []
+    for c in robust_claims.CLAIMS:
+        g = levels[levels["claim"] == c.key]
+        row: dict[str, object] = {"claim": c.key, "share": float(share.loc[c.key, "share"])}
+        swing = g.groupby("factor", sort=False)["share"].agg(lambda x: x.max() - x.min())
+        if not g.empty and swing.max() == 0:
+            row.update({"hinges most on": "nothing", "lowest": "", "highest": ""})
+        elif not g.empty:
+            factor = str(swing.idxmax())
+            f = g[g["factor"] == factor]
+            low, high = f.loc[f["share"].idxmin()], f.loc[f["share"].idxmax()]
+            row.update(
+                {
+                    "hinges most on": (
+                        factor if factor.startswith("robot_cells.") else factor.split(".")[-1]
+                    ),
+                    "lowest": f"{low['share']:.2f} ({low['level']})",
+                    "highest": f"{high['share']:.2f} ({high['level']})",
+                }
+            )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
     """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
     under the base reading and the share of the sweep's readings under which it holds."""
@@ -299,7 +347,9 @@ __all__ = [
     "robust_share_column",
     "margin_summary",
     "sweep_claims",
+    "factor_columns",
     "factor_effects",
+    "hinges",
     "score_curve",
     "screen_scores",
     "spec_curve",
