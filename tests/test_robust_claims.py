@@ -185,3 +185,14 @@ def test_hinges_names_the_factor_whose_values_move_a_claim_most():
     assert h.loc["idl_beats_il", "lowest"] == "0.00 (250)"
     assert h.loc["idl_beats_il", "highest"] == "1.00 (1000)"
     assert h.loc["step_order", "hinges most on"] == "nothing"
+
+
+def test_departures_from_a_named_reading_outside_the_sweep(as_sweep):
+    from coordlearn.paper import robustness
+
+    readings, _, _ = rc.load_sweep(as_sweep)
+    only_literal = readings[readings["name"] == "literal"]
+    inside = robustness.departures(readings, "identified")
+    outside = robustness.departures(only_literal, "identified")
+    rid = only_literal["reading_id"].iloc[0]
+    assert outside[rid] == inside[rid] and len(outside[rid]) > 3

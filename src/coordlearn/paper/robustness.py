@@ -17,6 +17,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.readings import READINGS
 from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
 
@@ -255,12 +256,16 @@ def range_counts(sides: dict[str, SweepClaims]) -> pd.DataFrame:
 def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
     """Per reading of a sweep's ``readings.csv`` (by id): the fields in which it departs from
     the reading named ``base`` (open points as ``group.name``, robot cells as
-    ``robot_cells.<DOMAIN>``)."""
+    ``robot_cells.<DOMAIN>``); ``base`` is a reading of the sweep or, if the sweep does not
+    hold it, one of the named readings (``literal``, ``identified``)."""
     rows = readings.set_index("reading_id")
     ref = rows.loc[rows["name"] == base]
-    if ref.empty:
+    if not ref.empty:
+        ref_row = ref.iloc[0]
+    elif base in READINGS:
+        ref_row = pd.Series(READINGS[base].fields())
+    else:
         raise KeyError(f"no reading named {base!r} in the sweep")
-    ref_row = ref.iloc[0]
     fields = [c for c in rows.columns if c not in ("name", "robot_cells")]
 
     def cells(text: str) -> dict[str, object]:
