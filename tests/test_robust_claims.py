@@ -196,3 +196,15 @@ def test_departures_from_a_named_reading_outside_the_sweep(as_sweep):
     outside = robustness.departures(only_literal, "identified")
     rid = only_literal["reading_id"].iloc[0]
     assert outside[rid] == inside[rid] and len(outside[rid]) > 3
+
+
+def test_the_noise_table_counts_the_readings_within_the_noise_of_the_best():
+    from coordlearn.paper import robustness
+
+    scores = pd.DataFrame(
+        {"mean_z": [1.0, 1.4, 3.0], "pooled_z": [2.0, 2.0, 2.1], "worst_row": [5.0, 9.0, 6.0]}
+    )
+    noise = {"mean_z": 0.5, "pooled_z": 0.05, "worst_row": 1.0}
+    t = robustness.noise_table(noise, scores).set_index("objective")
+    assert t["within"].to_dict() == {"mean_z": 2, "pooled_z": 2, "worst_row": 2}
+    assert t.loc["worst_row", "best"] == 5.0 and t.loc["mean_z", "noise"] == 0.5

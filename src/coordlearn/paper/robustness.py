@@ -225,6 +225,27 @@ def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def noise_table(noise: dict[str, float], table: pd.DataFrame) -> pd.DataFrame:
+    """Per objective: its noise (the largest change of a re-run reading's score between
+    two master seeds), the best score of ``table`` and how many readings lie within the
+    noise of it."""
+    rows = []
+    for o in mv.OBJECTIVES:
+        best = float(table[o.key].min())
+        within = int((table[o.key] - best <= noise[o.key]).sum())
+        rows.append({"objective": o.key, "noise": noise[o.key], "best": best, "within": within})
+    return pd.DataFrame(rows)
+
+
+def plausible_table(judged: SweepClaims, near: SweepClaims) -> pd.DataFrame:
+    """Per claim: its robust share over the plausible set (``judged``), its share one
+    change from the identified reading (``near``) for comparison, and what it hinges on."""
+    out = hinges(judged)
+    near_share = robust_claims.robust_shares(near.verdicts).set_index("claim")["share"]
+    out.insert(2, "one change", out["claim"].map(near_share))
+    return out.rename(columns={"share": "robust share"})
+
+
 def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
     """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
     under the base reading and the share of the sweep's readings under which it holds."""
@@ -351,6 +372,8 @@ __all__ = [
     "range_counts",
     "robust_share_column",
     "margin_summary",
+    "noise_table",
+    "plausible_table",
     "sweep_claims",
     "factor_columns",
     "factor_effects",
