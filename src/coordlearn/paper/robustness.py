@@ -246,6 +246,16 @@ def plausible_table(judged: SweepClaims, near: SweepClaims) -> pd.DataFrame:
     return out.rename(columns={"share": "robust share"})
 
 
+def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
+    """Per row (map, approach) of Tables II and III: the paper's value of ``column``, our
+    lowest and highest over the sweep's whole readings, and whether the paper's lies inside
+    (or within its own interval of it)."""
+    ranges = robust_claims.table_ranges(judged.summary, list(judged.evidence), (column,))
+    out = ranges.drop(columns="column")
+    out["inside"] = out["inside"].map({True: "yes", False: "no"})
+    return out
+
+
 def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
     """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
     under the base reading and the share of the sweep's readings under which it holds."""
@@ -371,6 +381,7 @@ __all__ = [
     "departures",
     "range_counts",
     "robust_share_column",
+    "row_ranges",
     "margin_summary",
     "noise_table",
     "plausible_table",
