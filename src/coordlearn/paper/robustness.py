@@ -256,6 +256,42 @@ def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
     return out
 
 
+#: A claim is *robust* when it holds under at least this share of the plausible readings,
+#: and *fails throughout* when under at most 1 - this share (a rule of this reproduction).
+ROBUST = 0.9
+
+
+def conclusion(judged: SweepClaims) -> pd.DataFrame:
+    """Per claim, in plain words: its robust share, whether it is robust, fails throughout
+    or hinges on a guess (:data:`ROBUST`), and what evidence would settle it."""
+    table = hinges(judged)
+    rows = []
+    for _, r in table.iterrows():
+        share = float(r["share"])
+        factor = str(r.get("hinges most on", "nothing"))
+        if share >= ROBUST:
+            word, settle = "robust", "nothing more: it holds across the readings"
+        elif share <= 1 - ROBUST:
+            word = "fails throughout"
+            settle = "not the open points we vary: the authors' code, or rules the text omits"
+        else:
+            word = "hinges on a guess"
+            settle = (
+                f"the paper's rule for {factor}"
+                if factor != "nothing"
+                else "the paper's rules for several open points together"
+            )
+        rows.append(
+            {
+                "claim": r["claim"],
+                "robust share": share,
+                "verdict": word,
+                "what would settle it": settle,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def claim_table(sides: dict[str, SweepClaims]) -> pd.DataFrame:
     """Per claim: for each one-at-a-time sweep (by its base reading's name), the verdict
     under the base reading and the share of the sweep's readings under which it holds."""
@@ -376,7 +412,9 @@ FAILS_COLOR = "#bbbbbb"
 
 __all__ = [
     "SweepClaims",
+    "ROBUST",
     "claim_table",
+    "conclusion",
     "cross_validation",
     "departures",
     "range_counts",
