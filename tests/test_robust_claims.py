@@ -185,6 +185,11 @@ def test_hinges_names_the_factor_whose_values_move_a_claim_most():
     assert h.loc["idl_beats_il", "lowest"] == "0.00 (250)"
     assert h.loc["idl_beats_il", "highest"] == "1.00 (1000)"
     assert h.loc["step_order", "hinges most on"] == "nothing"
+    words = robustness.conclusion(claims).set_index("claim")
+    assert words.loc["idl_beats_il", "verdict"] == "hinges on a guess"
+    assert words.loc["idl_beats_il", "what would settle it"] == "the paper's rule for step_cap"
+    assert words.loc["step_order", "verdict"] == "fails throughout"
+    assert words.loc["il_good_large", "verdict"] == "robust"
 
 
 def test_departures_from_a_named_reading_outside_the_sweep(as_sweep):
