@@ -60,17 +60,16 @@ def cross_validation(summary: pd.DataFrame, table: pd.DataFrame) -> pd.DataFrame
     name (from ``table``, a :func:`screen_scores` table) and short column names."""
     cv = mv.cross_validate(mv.misfits(summary))
     cv = cv.merge(table[["reading_id", "name"]], on="reading_id", how="left")
-    cv = cv.rename(columns={"name": "chosen reading"})
-    cols = [
-        "objective",
-        "chosen on",
-        "chosen reading",
-        "rank there",
-        "readings",
-        "score there",
-        "best there",
-    ]
-    return cv[cols]
+    cv = cv.rename(
+        columns={
+            "name": "reading",
+            "rank there": "rank",
+            "score there": "score",
+            "best there": "best",
+            "chosen on": "on",
+        }
+    )
+    return cv[["objective", "on", "reading", "rank", "score", "best"]]
 
 
 def factor_effects(table: pd.DataFrame, base: str) -> pd.DataFrame:
