@@ -97,9 +97,15 @@ def factor_effects(table: pd.DataFrame, base: str) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("best change").reset_index(drop=True)
 
 
-def score_curve(table: pd.DataFrame, marks: dict[str, str], width: float = 7.0) -> Figure:
+def score_curve(
+    table: pd.DataFrame,
+    marks: dict[str, str],
+    width: float = 7.0,
+    labels: dict[str, str] | None = None,
+) -> Figure:
     """A specification curve of the fit: every reading's score under each objective, each
-    objective's readings sorted from best to worst, with the named readings marked."""
+    objective's readings sorted from best to worst, with the named readings marked (name ->
+    colour; ``labels`` gives a legend entry other than the name)."""
     fig, axes = plotting.new_figure(width, 2.6, 1, len(mv.OBJECTIVES))
     for ax, objective in zip(axes[0], mv.OBJECTIVES):
         ordered = table.sort_values(objective.key).reset_index(drop=True)
@@ -109,7 +115,8 @@ def score_curve(table: pd.DataFrame, marks: dict[str, str], width: float = 7.0) 
             hit = ordered.index[ordered["name"] == name]
             if len(hit):
                 i = int(hit[0])
-                ax.plot(x[i], ordered.loc[i, objective.key], "o", color=color, ms=6, label=name)
+                label = (labels or {}).get(name, name)
+                ax.plot(x[i], ordered.loc[i, objective.key], "o", color=color, ms=6, label=label)
         ax.set_yscale("log")
         ax.set_title(objective.key)
         ax.set_xlabel("rank")
