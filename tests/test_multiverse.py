@@ -63,8 +63,12 @@ def test_plausible_set_and_noise():
         mv.misfits(pd.concat([reading("a", 0.0), reading("b", 0.5), reading("c", 3.0)]))
     )
     second = mv.scores(mv.misfits(pd.concat([reading("a", 0.3), reading("b", 0.4)])))
-    noise = mv.score_noise(first, second)
-    assert noise["mean_z"] == pytest.approx(0.3)
+    noise = mv.score_noise(first, second, quantile=1.0)
+    assert noise["mean_z"] == pytest.approx(0.3)  # a: 0.3, b: 0.1
+    # the default covers nine changes in ten (linear interpolation between 0.1 and 0.3)
+    assert mv.score_noise(first, second)["mean_z"] == pytest.approx(0.1 + 0.9 * 0.2)
+    changes = mv.score_changes(first, second).set_index("reading_id")
+    assert changes["mean_z_change"].to_dict() == pytest.approx({"a": 0.3, "b": 0.1})
     assert mv.plausible(first, {"mean_z": 0.6, "pooled_z": 0.6, "worst_row": 0.6})[
         "reading_id"
     ].tolist() == ["a", "b"]

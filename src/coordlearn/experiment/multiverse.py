@@ -20,7 +20,7 @@ Floors (0.1 for Reward and Step, 0.01 for Collision) stand in for intervals prin
 
 The **plausible set** is every reading that no objective separates from the best by more than
 the objective's noise, measured by re-running the best readings with a second master seed
-(:func:`score_noise`).
+(:func:`score_noise`: the change that nine re-run readings in ten stay within).
 """
 
 from __future__ import annotations
@@ -180,16 +180,39 @@ def cross_validate(
     return pd.DataFrame(rows)
 
 
-def score_noise(
+#: The share of re-run readings whose score change the noise covers (:func:`score_noise`).
+NOISE_QUANTILE = 0.9
+
+
+def score_changes(
     first: pd.DataFrame, second: pd.DataFrame, objectives: Sequence[Objective] = OBJECTIVES
-) -> dict[str, float]:
-    """Per objective, the largest change of a reading's score between two master seeds, over
-    the readings scored under both (the best readings, re-run): what a score difference
-    must exceed before it means anything."""
+) -> pd.DataFrame:
+    """Per reading scored under both master seeds: its score under each and the absolute
+    change (``<key>_change``)."""
     both = first.merge(second, on="reading_id", suffixes=("", "_2"))
     if both.empty:
         raise ValueError("no reading was scored under both seeds")
-    return {o.key: float((both[o.key] - both[f"{o.key}_2"]).abs().max()) for o in objectives}
+    for o in objectives:
+        both[f"{o.key}_change"] = (both[o.key] - both[f"{o.key}_2"]).abs()
+    return both
+
+
+def score_noise(
+    first: pd.DataFrame,
+    second: pd.DataFrame,
+    objectives: Sequence[Objective] = OBJECTIVES,
+    quantile: float = NOISE_QUANTILE,
+) -> dict[str, float]:
+    """Per objective, what a second master seed changes in a reading's score: the
+    ``quantile`` of the absolute changes over the readings scored under both (the best
+    readings, re-run).  A score difference must exceed it before it means anything.
+
+    Not the largest change (``quantile=1``): one reading whose robots sometimes never
+    arrive changes its score by hundreds of intervals between seeds, and its change would
+    make every reading "plausible".  Nine readings in ten (the default) is a rule of this
+    reproduction; the book shows every change beside it."""
+    both = score_changes(first, second, objectives)
+    return {o.key: float(both[f"{o.key}_change"].quantile(quantile)) for o in objectives}
 
 
 def plausible(
@@ -210,6 +233,8 @@ __all__ = [
     "misfits",
     "plausible",
     "rank_agreement",
+    "NOISE_QUANTILE",
+    "score_changes",
     "score_noise",
     "scores",
 ]
