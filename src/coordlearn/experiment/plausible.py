@@ -46,6 +46,8 @@ TOP = 10
 NOISE_SEED = 1
 #: The least number of readings run on all 45 cells (the issue's "at least 30").
 MIN_PLAUSIBLE = 30
+#: Names up to this length are their own label (the one-at-a-time screens' are).
+LABEL_WIDTH = 40
 #: The paper's protocol: 25 runs of 10,000 episodes, the last 2,000 averaged.
 RUNS, EPISODES, WINDOW = 25, 10_000, 2_000
 
@@ -61,7 +63,9 @@ def sweep_folder(name: str) -> Path:
 
 def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The screens' ``readings.csv`` and ``summary.csv`` together, each reading once (a
-    reading in two screens has the same runs in both: the same run keys)."""
+    reading in two screens has the same runs in both: the same run keys).  The readings get
+    a short ``label``: the name, or for a name longer than :data:`LABEL_WIDTH` (a sample's)
+    the screen and the reading's place in it (``sample-017``)."""
     readings, summaries = [], []
     for name in screens:
         folder = sweep_folder(name)
@@ -70,7 +74,12 @@ def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame
                 f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
                 f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
             )
-        readings.append(pd.read_csv(folder / "readings.csv", keep_default_na=False))
+        table = pd.read_csv(folder / "readings.csv", keep_default_na=False)
+        # a sample's readings are named by all their values; label them by their place
+        short = table["name"].str.len() <= LABEL_WIDTH
+        numbered = [f"{name.removeprefix('screen-')}-{k:03d}" for k in range(1, len(table) + 1)]
+        table["label"] = table["name"].where(short, pd.Series(numbered, index=table.index))
+        readings.append(table)
         summaries.append(pd.read_csv(folder / "summary.csv"))
     r = pd.concat(readings, ignore_index=True).drop_duplicates("reading_id")
     s = pd.concat(summaries, ignore_index=True)
@@ -81,7 +90,8 @@ def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame
 def scored(readings: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
     """Every reading's scores and ranks under each objective, with its name, best first."""
     table = mv.scores(mv.misfits(summary))
-    table = table.merge(readings[["reading_id", "name"]], on="reading_id")
+    cols = ["reading_id", "name"] + (["label"] if "label" in readings else [])
+    table = table.merge(readings[cols], on="reading_id")
     return table.sort_values(["mean_z", "name"]).reset_index(drop=True)
 
 
@@ -147,8 +157,8 @@ def noise_grid(screens: Sequence[str] = SCREENS, top: int = TOP) -> str:
 
 
 def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.DataFrame]:
-    """Per objective, the largest score change between the two seeds (and the table of both
-    seeds' scores), from the committed noise sweep."""
+    """Per objective, the noise of the score (:func:`multiverse.score_noise`), and per re-run
+    reading both seeds' scores and their changes, from the committed noise sweep."""
     folder = sweep_folder("noise")
     if not (folder / "summary.csv").exists():
         raise PlausibleError(
@@ -158,8 +168,7 @@ def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.Dat
     readings, summary = pooled(screens)
     first = scored(readings, summary)
     second = mv.scores(mv.misfits(pd.read_csv(folder / "summary.csv")))
-    both = first.merge(second, on="reading_id", suffixes=("", "_2"))
-    return mv.score_noise(first, second), both
+    return mv.score_noise(first, second), mv.score_changes(first, second)
 
 
 def plausible_grid(screens: Sequence[str] = SCREENS) -> str:

@@ -59,7 +59,10 @@ def cross_validation(summary: pd.DataFrame, table: pd.DataFrame) -> pd.DataFrame
     """:func:`multiverse.cross_validate` of a screen's summary, with the chosen reading's
     name (from ``table``, a :func:`screen_scores` table) and short column names."""
     cv = mv.cross_validate(mv.misfits(summary))
-    cv = cv.merge(table[["reading_id", "name"]], on="reading_id", how="left")
+    label = "label" if "label" in table else "name"
+    cv = cv.merge(
+        table[["reading_id", label]].rename(columns={label: "name"}), on="reading_id", how="left"
+    )
     cv = cv.rename(
         columns={
             "name": "reading",
@@ -231,15 +234,21 @@ def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def noise_table(noise: dict[str, float], table: pd.DataFrame) -> pd.DataFrame:
-    """Per objective: its noise (the largest change of a re-run reading's score between
-    two master seeds), the best score of ``table`` and how many readings lie within the
-    noise of it."""
+def noise_table(
+    noise: dict[str, float], table: pd.DataFrame, changes: pd.DataFrame | None = None
+) -> pd.DataFrame:
+    """Per objective: its noise (:func:`multiverse.score_noise`), the largest change of a
+    re-run reading's score (from ``changes``, :func:`multiverse.score_changes`, if given),
+    the best score of ``table`` and how many readings lie within the noise of it."""
     rows = []
     for o in mv.OBJECTIVES:
         best = float(table[o.key].min())
-        within = int((table[o.key] - best <= noise[o.key]).sum())
-        rows.append({"objective": o.key, "noise": noise[o.key], "best": best, "within": within})
+        row: dict[str, object] = {"objective": o.key, "noise": noise[o.key]}
+        if changes is not None:
+            row["largest change"] = float(changes[f"{o.key}_change"].max())
+        row["best"] = best
+        row["within"] = int((table[o.key] - best <= noise[o.key]).sum())
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -339,7 +348,8 @@ def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
         ref_row = pd.Series(READINGS[base].fields())
     else:
         raise KeyError(f"no reading named {base!r} in the sweep")
-    fields = [c for c in rows.columns if c not in ("name", "robot_cells")]
+    known = set(READINGS["literal"].fields()) - {"robot_cells"}  # the open points' columns
+    fields = [c for c in rows.columns if c in known]
 
     def cells(text: str) -> dict[str, object]:
         return json.loads(text) if text else {}
@@ -355,6 +365,21 @@ def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
             if own.get(d) != ref_cells.get(d)
         ]
         out[str(rid)] = changed
+    return out
+
+
+def changes_from(readings: pd.DataFrame, rid: str, base: str = "identified") -> list[str]:
+    """The open points (``name = value``) in which one reading of ``readings`` departs from
+    the named reading ``base``, robot cells as ``CIT cells = [[r, c], [r, c]]``."""
+    row = readings.set_index("reading_id").loc[rid]
+    out = []
+    for field in departures(readings[readings["reading_id"] == rid], base)[rid]:
+        if field.startswith("robot_cells."):
+            domain = field.split(".", 1)[1]
+            cells = json.loads(row["robot_cells"]) if row["robot_cells"] else {}
+            out.append(f"{domain} cells = {cells.get(domain, 'the map file')}")
+        else:
+            out.append(f"{field.split('.', 1)[-1]} = {row[field]}")
     return out
 
 
@@ -419,6 +444,7 @@ FAILS_COLOR = "#bbbbbb"
 __all__ = [
     "SweepClaims",
     "ROBUST",
+    "changes_from",
     "claim_table",
     "conclusion",
     "cross_validation",
