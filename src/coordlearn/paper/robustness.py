@@ -17,7 +17,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from coordlearn.experiment import multiverse as mv
-from coordlearn.experiment.readings import READINGS
+from coordlearn.experiment.readings import READINGS, resolve
 from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
 
@@ -276,6 +276,17 @@ def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
 ROBUST = 0.9
 
 
+def _settle(factor: str) -> str:
+    # what would fix the open point that a claim hinges on
+    if factor == "nothing":
+        return "the paper's rules for several open points together"
+    if factor.startswith("robot_cells."):
+        return f"the robots' start cells on {factor.split('.', 1)[1]} (not in the paper)"
+    if resolve(factor).invented:
+        return f"whether the paper's runs had any {factor} (an invented rule)"
+    return f"the paper's rule for {factor}"
+
+
 def conclusion(judged: SweepClaims) -> pd.DataFrame:
     """Per claim, in plain words: its robust share, whether it is robust, fails throughout
     or hinges on a guess (:data:`ROBUST`), and what evidence would settle it."""
@@ -291,11 +302,7 @@ def conclusion(judged: SweepClaims) -> pd.DataFrame:
             settle = "not the open points we vary: the authors' code, or rules the text omits"
         else:
             word = "hinges on a guess"
-            settle = (
-                f"the paper's rule for {factor}"
-                if factor != "nothing"
-                else "the paper's rules for several open points together"
-            )
+            settle = _settle(factor)
         rows.append(
             {
                 "claim": r["claim"],
