@@ -197,6 +197,11 @@ def factor_columns(readings: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _compact(level: object) -> str:
+    # a level as short text: robot cells "[[0, 0], [7, 5]]" as "[[0,0],[7,5]]"
+    return str(level).replace(", ", ",")
+
+
 def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
     """Per claim: its share over the sweep's readings and the factor it hinges on most, the
     one whose values move the share most (:func:`robust_claims.shares_by_level`, values held
@@ -226,8 +231,8 @@ def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
                     "hinges most on": (
                         factor if factor.startswith("robot_cells.") else factor.split(".")[-1]
                     ),
-                    "lowest": f"{low['share']:.2f} ({low['level']})",
-                    "highest": f"{high['share']:.2f} ({high['level']})",
+                    "lowest": f"{low['share']:.2f} ({_compact(low['level'])})",
+                    "highest": f"{high['share']:.2f} ({_compact(high['level'])})",
                 }
             )
         rows.append(row)
@@ -257,8 +262,8 @@ def plausible_table(judged: SweepClaims, near: SweepClaims) -> pd.DataFrame:
     change from the identified reading (``near``) for comparison, and what it hinges on."""
     out = hinges(judged)
     near_share = robust_claims.robust_shares(near.verdicts).set_index("claim")["share"]
-    out.insert(2, "one change", out["claim"].map(near_share))
-    return out.rename(columns={"share": "robust share"})
+    out.insert(2, "near", out["claim"].map(near_share))
+    return out.rename(columns={"hinges most on": "hinges on", "lowest": "low", "highest": "high"})
 
 
 def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
