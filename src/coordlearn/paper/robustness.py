@@ -229,7 +229,9 @@ def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
             row.update(
                 {
                     "hinges most on": (
-                        factor if factor.startswith("robot_cells.") else factor.split(".")[-1]
+                        f"{factor.split('.')[-1]} cells"
+                        if factor.startswith("robot_cells.")
+                        else factor.split(".")[-1]
                     ),
                     "lowest": f"{low['share']:.2f} ({_compact(low['level'])})",
                     "highest": f"{high['share']:.2f} ({_compact(high['level'])})",
@@ -257,12 +259,10 @@ def noise_table(
     return pd.DataFrame(rows)
 
 
-def plausible_table(judged: SweepClaims, near: SweepClaims) -> pd.DataFrame:
-    """Per claim: its robust share over the plausible set (``judged``), its share one
-    change from the identified reading (``near``) for comparison, and what it hinges on."""
+def plausible_table(judged: SweepClaims) -> pd.DataFrame:
+    """Per claim: its robust share over the plausible set (``judged``) and what it hinges
+    on (:func:`hinges`, with short column names)."""
     out = hinges(judged)
-    near_share = robust_claims.robust_shares(near.verdicts).set_index("claim")["share"]
-    out.insert(2, "near", out["claim"].map(near_share))
     return out.rename(columns={"hinges most on": "hinges on", "lowest": "low", "highest": "high"})
 
 
@@ -285,8 +285,8 @@ def _settle(factor: str) -> str:
     # what would fix the open point that a claim hinges on
     if factor == "nothing":
         return "the paper's rules for several open points together"
-    if factor.startswith("robot_cells."):
-        return f"the robots' start cells on {factor.split('.', 1)[1]} (not in the paper)"
+    if factor.endswith(" cells"):
+        return f"the robots' start cells on {factor.split()[0]} (not in the paper)"
     if resolve(factor).invented:
         return f"whether the paper's runs had any {factor} (an invented rule)"
     return f"the paper's rule for {factor}"
