@@ -595,5 +595,14 @@ def test_a_grid_reuses_the_cells_of_another_sweep_with_the_same_bytes(tmp_path):
     assert fresh.ran == 6 and result.ran == 2 and result.reused == 4  # only JSAL ran
     for name in (*OUTPUTS, "degrees.csv", "independent_degrees.csv"):
         assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes(), name
-    with pytest.raises(SweepError, match="reuse: nowhere: no such folder"):
-        load_grid(write(tmp_path, both.replace("seed = 7\n", 'seed = 7\nreuse = ["nowhere"]\n')))
+    # a folder that does not exist only saves nothing: its cells run here, the same bytes
+    missing = both.replace("seed = 7\n", 'seed = 7\nreuse = ["a", "nowhere"]\n')
+    again = run_sweep(load_grid(write(tmp_path, missing, "d.toml")), tmp_path / "d", progress=False)
+    assert (
+        again.ran == 2
+        and (tmp_path / "d" / "summary.csv").read_bytes()
+        == (tmp_path / "b" / "summary.csv").read_bytes()
+    )
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(SweepError, match="reuse: afile: not a folder"):
+        load_grid(write(tmp_path, both.replace("seed = 7\n", 'seed = 7\nreuse = ["afile"]\n')))

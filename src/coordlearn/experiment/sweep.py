@@ -462,15 +462,17 @@ class _GridReader:
         return tuple(out)
 
     def reuse(self) -> tuple[Path, ...]:
-        """``reuse``: folders (relative to the grid file's) of other sweeps to take runs from."""
+        """``reuse``: folders (relative to the grid file's) of other sweeps to take runs from.
+        Reuse only saves time, so a folder that does not exist (yet) is passed over and its
+        cells run here; a path that is not a folder is an error."""
         value = self.raw.get("reuse", [])
         if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
             raise self.fail("reuse", "must be a list of folder names (other sweeps' --out)")
         out = []
         for v in value:
             folder = (self.path.parent / v).resolve()
-            if not folder.is_dir():
-                raise self.fail("reuse", f"{v}: no such folder (relative to {self.path.parent})")
+            if folder.exists() and not folder.is_dir():
+                raise self.fail("reuse", f"{v}: not a folder (relative to {self.path.parent})")
             out.append(folder)
         return tuple(out)
 
@@ -1214,7 +1216,8 @@ def run_sweep(
     for cell, k in zip(cells, keys):
         first.setdefault(k, cell)
     for other in grid.reuse:
-        _adopt(other, store, degrees, first, ids, grid.runs)
+        if other.is_dir():
+            _adopt(other, store, degrees, first, ids, grid.runs)
     # a cell is stored when its runs are, and (for IDL and CL) its degrees too
     missing = [
         k
