@@ -51,7 +51,7 @@ def test_committed_summary_rows_are_reproduced(reading):
     pd.testing.assert_frame_equal(ours, committed, check_exact=False, rtol=1e-9)
 
 
-@pytest.mark.parametrize("reading", ["identified"])
+@pytest.mark.parametrize("reading", ["identified", "literal"])
 def test_the_sweeps_base_reading_is_the_committed_table(reading):
     # Two commands, one set of numbers: `coordlearn sweep` (the one-at-a-time tables, its
     # base reading) and `coordlearn reproduce` (data/results) ran the same 45 cells with the
