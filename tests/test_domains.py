@@ -337,3 +337,41 @@ def test_unreadable_file_names_the_path(tmp_path):
 def test_parse_map_uses_the_given_name():
     with pytest.raises(MapError, match=r"^where\.txt:10:4: unknown cell character"):
         parse_map(BASE.replace("|1 . a|", "|1 x a|"), "where.txt")
+
+
+def test_without_cells_blocks_a_cell_and_keeps_every_other_move():
+    mit = load_domain("MIT")
+    fewer = mit.without_cells(((6, 0),))
+    assert (mit.n_cells, fewer.n_cells) == (50, 49)  # the paper's Table III counts 49
+    assert fewer.cell_index[6, 0] == -1 and fewer.header["cells"] == "49"
+    # the robots' cells are where they were, by (row, col)
+    for a, b in ((mit.starts, fewer.starts), (mit.goals, fewer.goals)):
+        assert [tuple(mit.coords[s]) for s in a] == [tuple(fewer.coords[s]) for s in b]
+    gone = mit.cell(6, 0)
+    for s in range(mit.n_cells):
+        if s == gone:
+            continue
+        t = fewer.cell(*mit.coords[s])
+        for a in range(len(ACTIONS)):
+            before = int(mit.moves[s, a])
+            # a move into the blocked cell now stays; every other move reaches the same cell
+            want = s if before == gone else before
+            assert tuple(fewer.coords[fewer.moves[t, a]]) == tuple(mit.coords[want])
+    assert (6, 1) in {tuple(c) for c in fewer.coords}
+    assert fewer.moves[fewer.cell(6, 1), ACTIONS.index("W")] == fewer.cell(6, 1)
+    assert mit.without_cells(()) is mit
+    assert mit.n_cells == 50 and mit.cell(6, 0) == gone  # the original is untouched
+
+
+@pytest.mark.parametrize(
+    ("cells", "problem"),
+    [
+        (((0, 0),), "(0, 0) is not a free cell"),
+        (((0, 2),), "(0, 2) is a robot's start or goal cell"),
+        (((2, 1),), "cuts (2, 0) off"),
+        (((6, 0), (6, 0)), "given twice"),
+    ],
+)
+def test_without_cells_refuses_what_the_map_cannot_lose(cells, problem):
+    with pytest.raises(ValueError, match=re.escape(problem)):
+        load_domain("MIT").without_cells(cells)

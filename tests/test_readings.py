@@ -117,3 +117,23 @@ def test_the_committed_rows_are_the_summaries_of_the_committed_runs():
             assert ours.loc[committed.index, col].to_numpy() == pytest.approx(
                 committed[col].to_numpy(), rel=1e-5, nan_ok=True
             ), (cand, col)
+
+
+def test_a_reading_may_block_a_map_cell_and_says_so():
+    from coordlearn.experiment.readings import reading_from_row
+    from coordlearn.experiment.sweep import reading_id
+
+    fewer = IDENTIFIED.replace(blocked_cells={"mit": [[6, 0]]})
+    assert fewer.blocked_cells == {"MIT": ((6, 0),)}
+    assert fewer.domain("MIT").n_cells == 49 and fewer.domain("HG").n_cells == 21
+    assert fewer.departures[-1] == (
+        "MIT: (6, 0) (row, col) blocked, 49 free cells instead of the map file's 50"
+    )
+    assert fewer.fields()["blocked_cells"] == '{"MIT": [[6, 0]]}'
+    back = reading_from_row(fewer.fields())
+    assert back.blocked_cells == fewer.blocked_cells and back.fields() == fewer.fields()
+    # blocking none is the map file's own: the same reading, the same id as before the field
+    assert IDENTIFIED.replace(blocked_cells={"MIT": []}).fields() == IDENTIFIED.fields()
+    assert reading_id(IDENTIFIED) == "d6d90a796304" and reading_id(LITERAL) == "44136fa355b3"
+    with pytest.raises(ValueError, match="robot's start or goal"):
+        IDENTIFIED.replace(blocked_cells={"MIT": [[0, 2]]})

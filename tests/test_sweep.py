@@ -153,10 +153,35 @@ def test_the_example_grid_crosses_its_two_factors():
             "size",
             "more than the 2 readings",
         ),
+        (grid_text(factors="blocked_cells = [[]]"), "factors.blocked_cells", "name the domain"),
+        (
+            grid_text(factors='"blocked_cells.MIT" = [[], [[2, 0]]]'),
+            "factors.blocked_cells.MIT",
+            "not among the grid's domains",
+        ),
+        *(
+            (
+                grid_text(domains='["HG", "MIT"]', factors=f'"blocked_cells.MIT" = {values}'),
+                "factors.blocked_cells.MIT",
+                problem,
+            )
+            for values, problem in [
+                ("[]", "non-empty list of cell lists"),
+                ("[[2, 0]]", "not a list of [row, col] cells"),
+                ("[[[0, 0]]]", "(0, 0) is not a free cell"),
+                ("[[[0, 2]]]", "robot's start or goal cell"),
+                ("[[[2, 1]]]", "cuts (2, 0) off"),
+                ("[[], [[2, 0]], [[2, 0]]]", "listed twice"),
+            ]
+        ),
     ],
 )
 def test_each_bad_grid_gives_one_clear_error(tmp_path, text, key, problem):
-    path = write(tmp_path, text)
+    assert_one_clear_error(write(tmp_path, text), key, problem)
+
+
+def assert_one_clear_error(path: Path, key: str, problem: str) -> None:
+    """load_grid refuses ``path`` with one line: the file, the key, then the problem."""
     with pytest.raises(SweepError) as err:
         load_grid(path)
     message = str(err.value)
@@ -198,6 +223,37 @@ def test_robot_cells_factors_move_the_robots_of_that_domain_only(tmp_path):
     hg = [run_key(r, "HG", "IL", params, 0) for r in readings]
     suny = [run_key(r, "SUNY", "IL", params, 0) for r in readings]
     assert hg[0] == hg[1] and suny[0] != suny[1]
+
+
+def test_blocked_cells_factors_change_that_map_only(tmp_path):
+    text = grid_text(
+        domains='["HG", "MIT"]',
+        mode='"oat"',
+        factors='"blocked_cells.MIT" = [[], [[6, 0]], [[14, 4], [2, 0]]]',
+    )
+    grid = load_grid(write(tmp_path, text))
+    readings = grid.readings()
+    assert [r.domain("MIT").n_cells for r in readings] == [50, 49, 48]
+    assert readings[2].blocked_cells == {"MIT": ((2, 0), (14, 4))}  # kept sorted
+    assert reading_id(readings[0]) == reading_id(IDENTIFIED)  # [] blocks none: the base
+    hg = {run_key(r, "HG", "IL", grid.params, 0) for r in readings}
+    mit = {run_key(r, "MIT", "IL", grid.params, 0) for r in readings}
+    assert len(hg) == 1 and len(mit) == 3
+    # a list grid carries the blocked cells (and robot cells next to them) through a file
+    moved = readings[1].replace(robot_cells={**IDENTIFIED.robot_cells, "MIT": [[1, 1], [15, 3]]})
+    listed = sweep.list_grid_text(
+        [readings[2], moved],
+        base="identified",
+        domains=["MIT"],
+        approaches=["IL"],
+        runs=2,
+        episodes=10,
+        window=5,
+        seed=0,
+    )
+    assert '"blocked_cells.MIT" = [[2, 0], [14, 4]]' in listed
+    back = load_grid(write(tmp_path, listed, "list.toml")).readings()
+    assert [r.fields() for r in back] == [readings[2].fields(), moved.fields()]
 
 
 # ---------------------------------------------------------------------------- sample designs
@@ -574,12 +630,7 @@ def test_list_grid_text_round_trips_any_readings(tmp_path):
     ],
 )
 def test_each_bad_list_grid_gives_one_clear_error(tmp_path, text, key, problem):
-    path = write(tmp_path, text)
-    with pytest.raises(SweepError) as err:
-        load_grid(path)
-    message = str(err.value)
-    assert message.startswith(f"{path}: {key}: "), message
-    assert problem in message and "\n" not in message
+    assert_one_clear_error(write(tmp_path, text), key, problem)
 
 
 def test_a_grid_reuses_the_cells_of_another_sweep_with_the_same_bytes(tmp_path):

@@ -145,6 +145,57 @@ class Domain:
             key_lines=dict(self.key_lines),
         )
 
+    def without_cells(self, cells: tuple[tuple[int, int], ...]) -> Domain:
+        """A copy in which the free cells at these (row, col) positions are blocked.
+
+        The other cells keep their order (so their indices shift down past each blocked
+        cell), a move into a blocked cell stays where it is (as into any wall), and the
+        robots' start and goal cells follow.  For a map whose cell count differs from the
+        paper's (MIT: 50 free cells in the recovered map, 49 in the paper's Table III).
+
+        Raises:
+            ValueError: a position that is not a free cell, is given twice, or holds a
+                robot's start or goal; or free cells that the remaining map cuts off from
+                robot 1's start (every cell must stay a state a robot can reach).
+        """
+        if not cells:
+            return self
+        gone = [self.cell(int(r), int(c)) for r, c in cells]
+        if len(set(gone)) != len(gone):
+            raise ValueError(f"{self.name}: a blocked cell is given twice")
+        for s in gone:
+            if s in self.starts or s in self.goals:
+                r, c = (int(x) for x in self.coords[s])
+                raise ValueError(f"{self.name}: ({r}, {c}) is a robot's start or goal cell")
+        keep = np.ones(self.n_cells, dtype=bool)
+        keep[gone] = False
+        index = np.full(self.n_cells, -1, dtype=np.int64)
+        index[keep] = np.arange(int(keep.sum()), dtype=np.int64)
+        old = np.arange(self.n_cells, dtype=np.int64)[:, None]
+        # a move into a blocked cell is a move into a wall: the robot stays
+        target = np.where(keep[self.moves], self.moves, old)[keep]
+        moves = np.ascontiguousarray(index[target])
+        coords = np.ascontiguousarray(self.coords[keep])
+        cell_index = np.full_like(self.cell_index, -1)
+        cell_index[coords[:, 0], coords[:, 1]] = np.arange(coords.shape[0], dtype=np.int64)
+        starts = (int(index[self.starts[0]]), int(index[self.starts[1]]))
+        goals = (int(index[self.goals[0]]), int(index[self.goals[1]]))
+        reached = _bfs(moves.tolist(), starts[0])
+        if min(reached) < 0:
+            r, c = (int(x) for x in coords[reached.index(-1)])
+            raise ValueError(f"{self.name}: blocking {list(cells)} cuts ({r}, {c}) off")
+        header = dict(self.header, cells=str(coords.shape[0]))
+        return replace(
+            self,
+            coords=coords,
+            cell_index=cell_index,
+            moves=moves,
+            starts=starts,
+            goals=goals,
+            header=header,
+            key_lines=dict(self.key_lines),
+        )
+
     def render(self, marks: dict[int, str] | None = None) -> str:
         """The map as text, one character per cell (``#`` blocked), starts and goals marked."""
         marks = dict(marks or {})

@@ -68,12 +68,7 @@ def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame
     the screen and the reading's place in it (``sample-017``)."""
     readings, summaries = [], []
     for name in screens:
-        folder = sweep_folder(name)
-        if not (folder / "summary.csv").exists():
-            raise PlausibleError(
-                f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
-                f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
-            )
+        folder = complete_folder(name)
         table = pd.read_csv(folder / "readings.csv", keep_default_na=False)
         # a sample's readings are named by all their values; label them by their place
         short = table["name"].str.len() <= LABEL_WIDTH
@@ -156,15 +151,22 @@ def noise_grid(screens: Sequence[str] = SCREENS, top: int = TOP) -> str:
     )
 
 
-def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.DataFrame]:
-    """Per objective, the noise of the score (:func:`multiverse.score_noise`), and per re-run
-    reading both seeds' scores and their changes, from the committed noise sweep."""
-    folder = sweep_folder("noise")
+def complete_folder(name: str) -> Path:
+    """The committed sweep ``data/sweep/<name>``, or PlausibleError naming the command that
+    completes it."""
+    folder = sweep_folder(name)
     if not (folder / "summary.csv").exists():
         raise PlausibleError(
             f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
-            "data/sweep/noise.toml --out data/sweep/noise --jobs 2"
+            f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
         )
+    return folder
+
+
+def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.DataFrame]:
+    """Per objective, the noise of the score (:func:`multiverse.score_noise`), and per re-run
+    reading both seeds' scores and their changes, from the committed noise sweep."""
+    folder = complete_folder("noise")
     readings, summary = pooled(screens)
     first = scored(readings, summary)
     second = mv.scores(mv.misfits(pd.read_csv(folder / "summary.csv")))

@@ -37,6 +37,7 @@ from coordlearn.learners import Approach, get_spec, specs
 from coordlearn.open_points import GROUPS, OpenPoint, coerce, open_points
 
 RobotCells = dict[str, tuple[tuple[int, int], tuple[int, int]]]
+BlockedCells = dict[str, tuple[tuple[int, int], ...]]
 
 
 def option_groups() -> dict[str, Any]:
@@ -65,16 +66,21 @@ class Reading:
             file's (only for maps whose robot cells are a reconstruction).
         learner_options: per option group of a registered approach (``idl``, ``cl``), the
             options this reading sets; a group it does not set has the approach's defaults.
+        blocked_cells: per domain, free cells of the map file that this reading blocks
+            (only for MIT, whose recovered map has one free cell more than the paper's).
     """
 
     name: str
     dynamics: DynamicsConfig = field(default_factory=DynamicsConfig)
     robot_cells: RobotCells = field(default_factory=dict)
     learner_options: dict[str, Any] = field(default_factory=dict)
+    blocked_cells: BlockedCells = field(default_factory=dict)
 
     def domain(self, name: str) -> Domain:
-        """The domain as this reading uses it (robot cells replaced where the reading says)."""
+        """The domain as this reading uses it (cells blocked and robot cells replaced where
+        the reading says)."""
         domain = load_domain(name)
+        domain = domain.without_cells(self.blocked_cells.get(domain.name, ()))
         cells = self.robot_cells.get(domain.name)
         if cells is None:
             return domain
@@ -102,11 +108,12 @@ class Reading:
             yield from (pair for pair in found if pair[0].group == group)
 
     def fields(self) -> dict[str, Any]:
-        """Every open point as ``{"group.name": value}``, plus ``robot_cells`` (JSON)."""
+        """Every open point as ``{"group.name": value}``, plus ``robot_cells`` and
+        ``blocked_cells`` (JSON, empty when the reading keeps the map files')."""
         out = {f"{op.group}.{op.name}": value for op, value in self.settings()}
-        out["robot_cells"] = (
-            json.dumps(self.robot_cells, sort_keys=True) if self.robot_cells else ""
-        )
+        for key in MAP_FIELDS:
+            cells = getattr(self, key)
+            out[key] = json.dumps(cells, sort_keys=True) if cells else ""
         return out
 
     def replace(self, name: str | None = None, **values: Any) -> Reading:
@@ -116,9 +123,13 @@ class Reading:
         dyn: dict[str, Any] = {}
         opts: dict[str, dict[str, Any]] = {}
         cells = self.robot_cells
+        blocked = self.blocked_cells
         for key, value in values.items():
             if key == "robot_cells":
                 cells = _robot_cells(value)
+                continue
+            if key == "blocked_cells":
+                blocked = _blocked_cells(value)
                 continue
             op = resolve(key)
             if op.group in option_groups():
@@ -132,9 +143,16 @@ class Reading:
             learner[group] = dataclasses.replace(self.options(group), **changes)
             if learner[group] == defaults[group]:  # keep equal readings equal
                 del learner[group]
-        return Reading(
-            self.name if name is None else name, self.dynamics.replace(**dyn), dict(cells), learner
+        out = Reading(
+            self.name if name is None else name,
+            self.dynamics.replace(**dyn),
+            dict(cells),
+            learner,
+            blocked,
         )
+        for dom in blocked:  # refuse a blocked cell that the map cannot lose, here and now
+            out.domain(dom)
+        return out
 
     @property
     def departures(self) -> tuple[str, ...]:
@@ -150,6 +168,12 @@ class Reading:
                 f"{dom}: the robots start at {r1} and {r2} (row, col) instead of the "
                 "map file's cells"
             )
+        for dom, blocked in sorted(self.blocked_cells.items()):
+            n = load_domain(dom).n_cells
+            out.append(
+                f"{dom}: {', '.join(map(str, blocked))} (row, col) blocked, "
+                f"{n - len(blocked)} free cells instead of the map file's {n}"
+            )
         return tuple(out)
 
 
@@ -159,17 +183,31 @@ def _field_order(reading: Reading) -> list[tuple[OpenPoint, Any]]:
     return [pair for part in parts for pair in open_points(part)]
 
 
-def _robot_cells(value: Any) -> RobotCells:
+def _by_domain(value: Any) -> dict[str, Any]:
+    # a map field as given: a mapping by domain, or its JSON text ("" for none)
     if isinstance(value, str):
-        if not value.strip():
-            return {}
-        raw = json.loads(value)
-    else:
-        raw = value or {}
+        return json.loads(value) if value.strip() else {}
+    return dict(value or {})
+
+
+def _robot_cells(value: Any) -> RobotCells:
     return {
         str(d): ((int(pair[0][0]), int(pair[0][1])), (int(pair[1][0]), int(pair[1][1])))
-        for d, pair in raw.items()
+        for d, pair in _by_domain(value).items()
     }
+
+
+def _blocked_cells(value: Any) -> BlockedCells:
+    out = {
+        str(d).upper(): tuple(sorted((int(c[0]), int(c[1])) for c in cells))
+        for d, cells in _by_domain(value).items()
+    }
+    return {d: cells for d, cells in out.items() if cells}  # none blocked: the map's own
+
+
+#: The fields of a reading that change a map rather than an open point's value, each a JSON
+#: object by domain in :meth:`Reading.fields` (empty when the reading keeps the map files').
+MAP_FIELDS = ("robot_cells", "blocked_cells")
 
 
 def resolve(key: str) -> OpenPoint:
@@ -190,14 +228,15 @@ def resolve(key: str) -> OpenPoint:
 
 def reading_from_row(row: Mapping[str, Any], name: str | None = None) -> Reading:
     """The reading a CSV row describes: columns named like open points (plain or
-    ``group.name``) and optionally ``robot_cells`` (JSON); other columns are ignored and
-    missing open points keep the literal value."""
+    ``group.name``) and optionally ``robot_cells`` and ``blocked_cells`` (JSON); other
+    columns are ignored and missing open points keep the literal value."""
     known = {op.name for op, _ in LITERAL.settings()} | {
         f"{op.group}.{op.name}" for op, _ in LITERAL.settings()
     }
-    values = {k: v for k, v in row.items() if k in known or k == "robot_cells"}
-    if "robot_cells" in values and pd.isna(values["robot_cells"]):
-        values["robot_cells"] = ""
+    values = {k: v for k, v in row.items() if k in known or k in MAP_FIELDS}
+    for key in MAP_FIELDS:
+        if key in values and pd.isna(values[key]):
+            values[key] = ""
     label = name if name is not None else str(row.get("candidate", row.get("name", "row")))
     return LITERAL.replace(name=label, **values)
 

@@ -14,7 +14,9 @@ one.
 (``runs``, ``episodes``, ``window``, ``seed``), the base reading (``literal`` or
 ``identified``) and a ``[factors]`` table: open point (plain or grouped name, as
 :func:`~coordlearn.experiment.readings.resolve` takes it) -> list of values, or
-``robot_cells.<DOMAIN>`` -> list of (row, col) pairs.  ``mode = "grid"`` crosses the
+``robot_cells.<DOMAIN>`` -> list of (row, col) pairs, or ``blocked_cells.<DOMAIN>`` -> list
+of lists of (row, col) cells to block (``[]``: none, the map file's own).  ``mode = "grid"``
+crosses the
 factors; ``mode = "oat"`` changes one factor at a time from the base (the base reading
 itself first, then each other value of each factor: a one-at-a-time screen); ``mode =
 "sample"`` draws ``size`` readings as a Latin hypercube over the factors'
@@ -81,6 +83,7 @@ from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, RunSummary, Task, execute, make_tasks
 from coordlearn.experiment.readings import (
     LITERAL,
+    MAP_FIELDS,
     READINGS,
     Reading,
     get_reading,
@@ -155,19 +158,26 @@ class SweepError(ValueError):
 
 @dataclass(frozen=True)
 class Factor:
-    """One factor of a grid: an open point (``name`` = ``group.field``) or the robot cells
-    of one domain (``name`` = ``robot_cells.DOMAIN``), with its values (checked and coerced
-    to the field's type; for robot cells ``((row, col), (row, col))`` pairs)."""
+    """One factor of a grid: an open point (``name`` = ``group.field``), the robot cells of
+    one domain (``name`` = ``robot_cells.DOMAIN``) or the cells it blocks (``name`` =
+    ``blocked_cells.DOMAIN``), with its values (checked and coerced to the field's type; for
+    robot cells ``((row, col), (row, col))`` pairs, for blocked cells sorted tuples of
+    ``(row, col)``)."""
 
     key: str
     name: str
     values: tuple[Any, ...]
 
     @property
+    def map_field(self) -> str | None:
+        """``robot_cells`` or ``blocked_cells`` for a factor of a map, None for an open point."""
+        group = self.name.partition(".")[0]
+        return group if group in MAP_FIELDS else None
+
+    @property
     def cells_of(self) -> str | None:
-        """The domain whose robot cells this factor sets, or None for an open point."""
-        group, _, rest = self.name.partition(".")
-        return rest if group == "robot_cells" else None
+        """The domain whose map this factor changes, or None for an open point."""
+        return self.name.partition(".")[2] if self.map_field else None
 
     def label(self, value: Any) -> str:
         if self.cells_of is not None:
@@ -285,17 +295,20 @@ class Grid:
     def _set(self, base: Reading, pairs: list[tuple[Factor, Any]]) -> Reading:
         values: dict[str, Any] = {}
         cells = dict(base.robot_cells)
+        blocked = dict(base.blocked_cells)
         for factor, value in pairs:
-            if factor.cells_of is not None:
-                dom = load_domain(factor.cells_of)
+            if factor.map_field == "robot_cells":
+                dom = load_domain(factor.cells_of or "")
                 if value == tuple(tuple(int(x) for x in dom.coords[s]) for s in dom.starts):
-                    cells.pop(factor.cells_of, None)  # the map file's own cells: no departure
+                    cells.pop(dom.name, None)  # the map file's own cells: no departure
                 else:
-                    cells[factor.cells_of] = value
+                    cells[dom.name] = value
+            elif factor.map_field == "blocked_cells":
+                blocked[factor.cells_of or ""] = value  # () blocks none: the map's own
             else:
                 values[factor.name] = value
         name = ",".join(f.label(v) for f, v in pairs) or base.name
-        return base.replace(name=name, robot_cells=cells, **values)
+        return base.replace(name=name, robot_cells=cells, blocked_cells=blocked, **values)
 
     def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
         return self._set(base, [(f, f.values[i]) for f, i in zip(self.factors, combo)])
@@ -447,12 +460,14 @@ class _GridReader:
         for key, values in _flatten(table):
             where = f"{prefix}.{key}"
             group, _, rest = key.partition(".")
-            if key == "robot_cells":
+            if key in MAP_FIELDS:
                 raise self.fail(
-                    where, "name the domain: robot_cells.<DOMAIN>, e.g. robot_cells.SUNY"
+                    where, f"name the domain: {key}.<DOMAIN>, e.g. {key}.{_MAP_EXAMPLE[key]}"
                 )
             if group == "robot_cells":
                 factor = self.cells_factor(where, key, rest, values, domains)
+            elif group == "blocked_cells":
+                factor = self.blocked_factor(where, key, rest, values, domains, base)
             else:
                 factor = self.point_factor(where, key, values, base)
             twin = next((f for f in out if f.name == factor.name), None)
@@ -558,6 +573,35 @@ class _GridReader:
         self.distinct(where, out)
         return Factor(key, f"robot_cells.{name}", tuple(out))
 
+    def blocked_factor(
+        self,
+        where: str,
+        key: str,
+        domain: str,
+        values: Any,
+        domains: tuple[str, ...],
+        base: Reading,
+    ) -> Factor:
+        name = self.domain_name(where, domain)
+        if name not in domains:
+            raise self.fail(where, f"{name} is not among the grid's domains")
+        if not isinstance(values, list) or not values:
+            raise self.fail(
+                where, "must be a non-empty list of cell lists, e.g. [[], [[2, 0]]] ([] = none)"
+            )
+        out = []
+        for v in values:
+            cells = [_cell(c) for c in v] if isinstance(v, list) else [None]
+            if any(c is None for c in cells):
+                raise self.fail(where, f"{v!r} is not a list of [row, col] cells")
+            try:
+                reading = base.replace(blocked_cells={name: cells})  # the map's own checks
+            except ValueError as exc:
+                raise self.fail(where, f"{v!r} is rejected: {exc}") from None
+            out.append(reading.blocked_cells.get(name, ()))
+        self.distinct(where, out)
+        return Factor(key, f"blocked_cells.{name}", tuple(out))
+
     def distinct(self, where: str, values: list[Any]) -> None:
         for i, v in enumerate(values):
             if v in values[:i]:
@@ -585,8 +629,8 @@ _KIND_WORDS = {
 def _canonical(key: str) -> str:
     # one spelling per factor in list mode: group.name, robot_cells.<DOMAIN in capitals>
     group, _, rest = key.partition(".")
-    if group == "robot_cells":
-        return f"robot_cells.{rest.strip().upper()}" if rest else key
+    if group in MAP_FIELDS:
+        return f"{group}.{rest.strip().upper()}" if rest else key
     try:
         op = resolve(key)
     except KeyError:
@@ -622,15 +666,21 @@ def _value(reading: Reading, op: OpenPoint) -> Any:
     raise KeyError(op.name)  # pragma: no cover - resolve() found it among the settings
 
 
-def _cell_pair(value: Any) -> tuple[tuple[int, int], tuple[int, int]] | None:
-    def cell(v: Any) -> tuple[int, int] | None:
-        ok = isinstance(v, list) and len(v) == 2
-        ok = ok and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
-        return (int(v[0]), int(v[1])) if ok else None
+#: The example domain named when a map factor lacks one.
+_MAP_EXAMPLE = {"robot_cells": "SUNY", "blocked_cells": "MIT"}
 
+
+def _cell(v: Any) -> tuple[int, int] | None:
+    # one [row, col] cell of a grid file: two TOML integers
+    ok = isinstance(v, list) and len(v) == 2
+    ok = ok and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+    return (int(v[0]), int(v[1])) if ok else None
+
+
+def _cell_pair(value: Any) -> tuple[tuple[int, int], tuple[int, int]] | None:
     if not isinstance(value, list) or len(value) != 2:
         return None
-    a, b = cell(value[0]), cell(value[1])
+    a, b = _cell(value[0]), _cell(value[1])
     return (a, b) if a is not None and b is not None else None
 
 
@@ -652,7 +702,8 @@ def list_grid_text(
 ) -> str:
     """A ``mode = "list"`` grid file that runs exactly these ``readings``: each one's
     departures from the ``base`` reading as a ``[[readings]]`` table (open points as
-    ``group.name``, robot cells as ``robot_cells.<DOMAIN>``).  :func:`load_grid` reads it
+    ``group.name``, map changes as ``robot_cells.<DOMAIN>`` and ``blocked_cells.<DOMAIN>``).
+    :func:`load_grid` reads it
     back to the same readings (the same :func:`reading_id`); ``comment`` opens the file and
     ``reuse`` names other sweeps' folders (relative to the file's) to take stored cells from."""
     start = get_reading(base)
@@ -673,13 +724,16 @@ def list_grid_text(
     for reading in readings:
         lines += ["", "[[readings]]"]
         for key, value in reading.fields().items():
-            if key != "robot_cells" and value != start_fields[key]:
+            if key not in MAP_FIELDS and value != start_fields[key]:
                 lines.append(f'"{key}" = {_toml(value)}')
         for name in DOMAIN_NAMES:
             own, theirs = reading.domain(name), start.domain(name)
-            if own.starts != theirs.starts:
-                pair = [[int(x) for x in own.coords[s]] for s in own.starts]
+            pair = [[int(x) for x in own.coords[s]] for s in own.starts]
+            if pair != [[int(x) for x in theirs.coords[s]] for s in theirs.starts]:
                 lines.append(f'"robot_cells.{name}" = {_toml(pair)}')
+            own_blocked = reading.blocked_cells.get(name, ())
+            if own_blocked != start.blocked_cells.get(name, ()):
+                lines.append(f'"blocked_cells.{name}" = {_toml([list(c) for c in own_blocked])}')
     return "\n".join(lines) + "\n"
 
 
@@ -827,6 +881,29 @@ def _source_digest() -> str:
     return digest.hexdigest()[:16]
 
 
+#: The file of a complete sweep's folder that names the code version of its runs (the one
+#: from which :mod:`coordlearn.experiment.carry` carries them after a code change).
+CODE_VERSION_FILE = "code_version.csv"
+
+
+def write_code_version(folder: Path, version: str | None = None) -> None:
+    """Write ``code_version.csv`` (one column, one row: the current code version)."""
+    frame = pd.DataFrame({"code_version": [code_version() if version is None else version]})
+    write_csv_atomic(frame, folder / CODE_VERSION_FILE)
+
+
+def stored_code_version(folder: Path) -> str | None:
+    """The code version named by ``folder/code_version.csv``, or None if there is none."""
+    path = folder / CODE_VERSION_FILE
+    if not path.is_file():
+        return None
+    try:
+        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+        return str(frame["code_version"].iloc[0])
+    except (KeyError, IndexError, ValueError, pd.errors.EmptyDataError):
+        raise SweepError(f"{path}: not a sweep's code version file") from None
+
+
 def _domain_digest(domain: Domain) -> str:
     # the map as the run sees it (cells, moves, robot cells, goals): a map file edited since
     # the runs were stored gives other keys, and equal robot cells give equal keys however
@@ -839,10 +916,18 @@ def _domain_digest(domain: Domain) -> str:
     return digest.hexdigest()[:16]
 
 
-def run_key(reading: Reading, domain: str, approach: str, params: Parameters, seed: int) -> str:
+def run_key(
+    reading: Reading,
+    domain: str,
+    approach: str,
+    params: Parameters,
+    seed: int,
+    code: str | None = None,
+) -> str:
     """The key of the runs of one cell: a hash of what determines their numbers.
 
-    That is the code (:func:`code_version`), the approach, the domain as ``reading`` uses it
+    That is the code (:func:`code_version`, or ``code``: another version's keys, for
+    :mod:`coordlearn.experiment.carry`), the approach, the domain as ``reading`` uses it
     (its map and robot cells), the master seed, the protocol (``params``: runs, episodes,
     window, ...), every dynamics field except ``step_metric`` (both Step metrics are stored),
     and the options of the one option group the approach reads (none for IL and JSAL).
@@ -854,7 +939,7 @@ def run_key(reading: Reading, domain: str, approach: str, params: Parameters, se
     dynamics.pop("step_metric", None)
     dom = reading.domain(domain)
     blob = {
-        "code": code_version(),
+        "code": code_version() if code is None else code,
         "approach": spec.name,
         "domain": dom.name,
         "map": _domain_digest(dom),
@@ -954,19 +1039,7 @@ class _DegreeStore:
         self.keys.add(key)
 
     def add(self, key: str, results: list[RunSummary]) -> None:
-        xs = [r.independent_degree for r in results if r.independent_degree is not None]
-        if xs:
-            xi = np.mean(xs, axis=0)
-            robot = np.repeat([1, 2], xi.shape[1])
-            cell = np.tile(np.arange(xi.shape[1]), 2)
-            rows = pd.DataFrame(
-                {"run_key": key, "robot": robot, "cell": cell, "independent_degree": xi.reshape(-1)}
-            )
-        else:
-            rows = pd.DataFrame(
-                {"run_key": [key], "robot": [0], "cell": [-1], "independent_degree": [np.nan]}
-            )
-        self.new.append(rows)
+        self.new.append(_degree_rows(key, results))
         self.keys.add(key)
 
     def flush(self) -> None:
@@ -979,6 +1052,21 @@ class _DegreeStore:
         self.frame = frame.drop(columns="_rank").reset_index(drop=True)
         self.new = []
         write_csv_atomic(self.frame, self.path)
+
+
+def _degree_rows(key: str, results: list[RunSummary]) -> pd.DataFrame:
+    """A cell's rows of ``degrees.csv``: the mean independent degree over its runs."""
+    xs = [r.independent_degree for r in results if r.independent_degree is not None]
+    if not xs:
+        return pd.DataFrame(
+            {"run_key": [key], "robot": [0], "cell": [-1], "independent_degree": [np.nan]}
+        )
+    xi = np.mean(xs, axis=0)
+    robot = np.repeat([1, 2], xi.shape[1])
+    cell = np.tile(np.arange(xi.shape[1]), 2)
+    return pd.DataFrame(
+        {"run_key": key, "robot": robot, "cell": cell, "independent_degree": xi.reshape(-1)}
+    )
 
 
 def _adopt(
@@ -1282,7 +1370,8 @@ def run_sweep(
         )
         write_csv_atomic(table, folder / "readings.csv")
         write_csv_atomic(summary, folder / "summary.csv")
-        paths += [folder / "readings.csv", folder / "summary.csv"]
+        write_code_version(folder)
+        paths += [folder / "readings.csv", folder / "summary.csv", folder / CODE_VERSION_FILE]
         if degrees.path.exists():
             write_csv_atomic(
                 _cell_degrees(degrees.path, ids, cells, keys), folder / "independent_degrees.csv"
@@ -1437,6 +1526,7 @@ def main(args: argparse.Namespace) -> int:
 
 __all__ = [
     "CODE_VERSION_ENV",
+    "CODE_VERSION_FILE",
     "Factor",
     "GRID_KEYS",
     "Grid",

@@ -17,7 +17,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from coordlearn.experiment import multiverse as mv
-from coordlearn.experiment.readings import READINGS, resolve
+from coordlearn.experiment.readings import MAP_FIELDS, READINGS, resolve
 from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
 
@@ -187,14 +187,33 @@ def robust_share_column(claims: pd.DataFrame, sweep: str) -> pd.Series:
 
 
 def factor_columns(readings: pd.DataFrame) -> pd.DataFrame:
-    """A sweep's ``readings.csv`` with its ``robot_cells`` JSON split into one column per
-    domain (``robot_cells.<DOMAIN>``, the pair as text, "map" for the map file's own)."""
-    cells = readings["robot_cells"].map(lambda t: json.loads(t) if t else {})
-    domains = sorted({d for c in cells for d in c})
-    out = readings.drop(columns="robot_cells").copy()
-    for d in domains:
-        out[f"robot_cells.{d}"] = cells.map(lambda c, d=d: json.dumps(c[d]) if d in c else "map")
+    """A sweep's ``readings.csv`` with its ``robot_cells`` and ``blocked_cells`` JSON split
+    into one column per domain (``robot_cells.<DOMAIN>``: the pair as text;
+    ``blocked_cells.<DOMAIN>``: the blocked cells as text; "map" for the map file's own)."""
+    out = readings.copy()
+    for key in (k for k in MAP_FIELDS if k in readings.columns):
+        cells = readings[key].map(_map_cells)
+        out = out.drop(columns=key)
+        for d in sorted({d for c in cells for d in c}):
+            out[f"{key}.{d}"] = cells.map(lambda c, d=d: json.dumps(c[d]) if d in c else "map")
     return out
+
+
+def _map_cells(text: object) -> dict[str, object]:
+    # a map field of readings.csv: JSON by domain, empty (or missing) for the map files' own
+    return json.loads(text) if isinstance(text, str) and text else {}
+
+
+#: How the book names a factor of a map: ``robot_cells.SUNY`` -> "SUNY cells".
+_MAP_WORDS = {"robot_cells": "cells", "blocked_cells": "blocked cells"}
+
+
+def factor_words(factor: str) -> str:
+    """A factor's short name: the open point's field, or "SUNY cells" / "MIT blocked cells"."""
+    group, _, rest = factor.partition(".")
+    if group in _MAP_WORDS:
+        return f"{rest} {_MAP_WORDS[group]}"
+    return factor.split(".")[-1]
 
 
 def _compact(level: object) -> str:
@@ -228,11 +247,7 @@ def hinges(claims: SweepClaims, min_readings: int = 3) -> pd.DataFrame:
             low, high = f.loc[f["share"].idxmin()], f.loc[f["share"].idxmax()]
             row.update(
                 {
-                    "hinges most on": (
-                        f"{factor.split('.')[-1]} cells"
-                        if factor.startswith("robot_cells.")
-                        else factor.split(".")[-1]
-                    ),
+                    "hinges most on": factor_words(factor),
                     "lowest": f"{low['share']:.2f} ({_compact(low['level'])})",
                     "highest": f"{high['share']:.2f} ({_compact(high['level'])})",
                 }
@@ -350,8 +365,9 @@ def range_counts(sides: dict[str, SweepClaims]) -> pd.DataFrame:
 def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
     """Per reading of a sweep's ``readings.csv`` (by id): the fields in which it departs from
     the reading named ``base`` (open points as ``group.name``, robot cells as
-    ``robot_cells.<DOMAIN>``); ``base`` is a reading of the sweep or, if the sweep does not
-    hold it, one of the named readings (``literal``, ``identified``)."""
+    ``robot_cells.<DOMAIN>`` and ``blocked_cells.<DOMAIN>``); ``base`` is a reading of the
+    sweep or, if the sweep does not hold it, one of the named readings (``literal``,
+    ``identified``)."""
     rows = readings.set_index("reading_id")
     ref = rows.loc[rows["name"] == base]
     if not ref.empty:
@@ -360,36 +376,35 @@ def departures(readings: pd.DataFrame, base: str) -> dict[str, list[str]]:
         ref_row = pd.Series(READINGS[base].fields())
     else:
         raise KeyError(f"no reading named {base!r} in the sweep")
-    known = set(READINGS["literal"].fields()) - {"robot_cells"}  # the open points' columns
+    known = set(READINGS["literal"].fields()) - set(MAP_FIELDS)  # the open points' columns
     fields = [c for c in rows.columns if c in known]
-
-    def cells(text: str) -> dict[str, object]:
-        return json.loads(text) if text else {}
-
-    ref_cells = cells(ref_row["robot_cells"])
+    maps = [k for k in MAP_FIELDS if k in rows.columns]
     out: dict[str, list[str]] = {}
     for rid, row in rows.iterrows():
         changed = [f for f in fields if str(row[f]) != str(ref_row[f])]
-        own = cells(row["robot_cells"])
-        changed += [
-            f"robot_cells.{d}"
-            for d in sorted(set(own) | set(ref_cells))
-            if own.get(d) != ref_cells.get(d)
-        ]
+        for key in maps:
+            own, ref_cells = _map_cells(row[key]), _map_cells(ref_row.get(key, ""))
+            changed += [
+                f"{key}.{d}"
+                for d in sorted(set(own) | set(ref_cells))
+                if own.get(d) != ref_cells.get(d)
+            ]
         out[str(rid)] = changed
     return out
 
 
 def changes_from(readings: pd.DataFrame, rid: str, base: str = "identified") -> list[str]:
     """The open points (``name = value``) in which one reading of ``readings`` departs from
-    the named reading ``base``, robot cells as ``CIT cells = [[r, c], [r, c]]``."""
+    the named reading ``base``, robot cells as ``CIT cells = [[r, c], [r, c]]`` and blocked
+    cells as ``MIT blocked cells = [[r, c]]``."""
     row = readings.set_index("reading_id").loc[rid]
     out = []
     for field in departures(readings[readings["reading_id"] == rid], base)[rid]:
-        if field.startswith("robot_cells."):
-            domain = field.split(".", 1)[1]
-            cells = json.loads(row["robot_cells"]) if row["robot_cells"] else {}
-            out.append(f"{domain} cells = {cells.get(domain, 'the map file')}")
+        group, _, domain = field.partition(".")
+        if group in MAP_FIELDS:
+            cells = _map_cells(row[group])
+            own = "the map file" if group == "robot_cells" else "none"
+            out.append(f"{factor_words(field)} = {cells.get(domain, own)}")
         else:
             out.append(f"{field.split('.', 1)[-1]} = {row[field]}")
     return out

@@ -1,0 +1,258 @@
+"""Carry a sweep's stored runs across a code change that leaves their numbers as they were.
+
+A run key (:func:`~coordlearn.experiment.sweep.run_key`) holds the code version, a hash of
+every module that determines a run's numbers, so any edit of those modules makes every stored
+run stale, even one that adds a new open point whose default is the old behaviour (a new
+field, a new map change).  Running the whole study again costs hours; this module instead
+*proves* for a sample of cells that the new code gives the stored numbers, and then renames
+the stored runs to the new keys:
+
+1. every cell of the grid gets its key under the old version and under the current one; every
+   stored cell must be one of the grid's (under either version), or nothing is changed;
+2. ``check`` cells per approach, drawn at random (seeded) from the stored ones, run again
+   under the current code, and their rows of ``runs.csv`` (and of ``degrees.csv``, for IDL
+   and CL) must be the stored bytes, or nothing is changed;
+3. ``degrees.csv`` and then ``runs.csv`` are rewritten with the new keys, and
+   ``code_version.csv`` names the new version (each file atomically; a second call finishes
+   an interrupted one).
+
+After it, ``coordlearn sweep GRID --out DIR`` finds every carried cell stored, runs only what
+is new and writes ``readings.csv`` and ``summary.csv`` as usual.
+
+Usage::
+
+    python -m coordlearn.experiment.carry data/sweep/screen-literal.toml \\
+        --out data/sweep/screen-literal
+
+(the stored runs' version from the folder's ``code_version.csv``, which every complete sweep
+writes; ``--from VERSION`` names another).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coordlearn.experiment.output import OutputError, writer_lock
+from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
+from coordlearn.experiment.reporting import csv_text, write_csv_atomic
+from coordlearn.experiment.sweep import (
+    CODE_VERSION_FILE,
+    DEGREE_COLUMNS,
+    Grid,
+    SweepError,
+    _degree_rows,
+    _has_degrees,
+    _read_runs,
+    _rows,
+    code_version,
+    load_grid,
+    run_key,
+    stored_code_version,
+    write_code_version,
+)
+
+#: Cells per approach run again by default before any key is renamed.
+CHECK_CELLS = 2
+#: The seed of the draw of the cells that are run again.
+CHECK_SEED = 0
+
+
+class CarryError(ValueError):
+    """A folder or version that cannot be carried; one line naming the problem."""
+
+
+@dataclass(frozen=True)
+class CarryResult:
+    """What :func:`carry` did: cells renamed, cells already under the new keys, the cells
+    run again (as ``reading id, domain, approach``) and the files rewritten."""
+
+    old: str
+    carried: int
+    already: int
+    checked: tuple[str, ...]
+    paths: tuple[Path, ...]
+
+
+def key_map(grid: Grid, old: str) -> dict[str, tuple[str, int, str, str]]:
+    """Every cell's key under code version ``old`` -> (its key now, and the first reading
+    index, domain and approach of that cell in the grid)."""
+    readings = grid.readings()
+    params = grid.params
+    out: dict[str, tuple[str, int, str, str]] = {}
+    for ri, reading in enumerate(readings):
+        for d in grid.domains:
+            for a in grid.approaches:
+                before = run_key(reading, d, a, params, grid.seed, code=old)
+                if before not in out:
+                    out[before] = (run_key(reading, d, a, params, grid.seed), ri, d, a)
+    return out
+
+
+def _same_text(frame: pd.DataFrame, stored: pd.DataFrame, columns: Sequence[str]) -> bool:
+    # both through the file format: the fresh rows are rounded exactly as a flush rounds them
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "runs.csv"
+        write_csv_atomic(frame, path)
+        if list(columns) == list(DEGREE_COLUMNS):
+            fresh = pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
+        else:
+            fresh = _read_runs(path)
+    mine = stored.reset_index(drop=True)[list(columns)]
+    return csv_text(fresh[list(columns)]) == csv_text(mine)
+
+
+def carry(
+    grid: Grid, out: str | Path, old: str | None = None, check: int = CHECK_CELLS
+) -> CarryResult:
+    """Rename the runs stored in ``out`` from code version ``old`` (by default the one its
+    ``code_version.csv`` names) to the current one, after running ``check`` cells per
+    approach again (see the module's docstring).
+
+    Raises:
+        CarryError: a stored cell that is not the grid's, a re-run cell whose numbers
+            differ, or a folder without runs; nothing is changed then.
+    """
+    folder = Path(out)
+    runs_path, degrees_path = folder / "runs.csv", folder / "degrees.csv"
+    if not runs_path.is_file():
+        raise CarryError(f"{folder}: no runs.csv to carry")
+    if old is None:
+        old = stored_code_version(folder)
+        if old is None:
+            raise CarryError(
+                f"{folder} has no {CODE_VERSION_FILE}: name the stored runs' version (--from)"
+            )
+    if not re.fullmatch(r"[0-9a-f]{16}", old):
+        raise CarryError(f"--from must be a code version of 16 hex digits, got {old!r}")
+    now = code_version()
+    mapping = key_map(grid, old)
+    new_keys = {v[0]: v for v in mapping.values()}
+    runs = _read_runs(runs_path)
+    stored = list(dict.fromkeys(runs["run_key"]))
+    strangers = [k for k in stored if k not in mapping and k not in new_keys]
+    if strangers:
+        raise CarryError(
+            f"{runs_path}: {len(strangers)} stored cell(s) (e.g. {strangers[0]}) are not this "
+            f"grid's under code version {old} or {now}; nothing changed"
+        )
+    degrees = (
+        pd.read_csv(degrees_path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
+        if degrees_path.exists()
+        else None
+    )
+    rename = {k: mapping[k][0] for k in stored if k in mapping}
+    checked = _check(grid, runs, degrees, rename, mapping, check)
+    paths: list[Path] = []
+    if rename and degrees is not None:
+        degrees = degrees.assign(run_key=degrees["run_key"].replace(rename))
+        write_csv_atomic(degrees, degrees_path)
+        paths.append(degrees_path)
+    if rename:
+        write_csv_atomic(runs.assign(run_key=runs["run_key"].replace(rename)), runs_path)
+        paths.append(runs_path)
+    write_code_version(folder, now)  # the version of every stored run now
+    paths.append(folder / CODE_VERSION_FILE)
+    return CarryResult(old, len(rename), len(stored) - len(rename), tuple(checked), tuple(paths))
+
+
+def _check(
+    grid: Grid,
+    runs: pd.DataFrame,
+    degrees: pd.DataFrame | None,
+    rename: dict[str, str],
+    mapping: dict[str, tuple[str, int, str, str]],
+    check: int,
+) -> list[str]:
+    """Run ``check`` of the renamed cells per approach again; CarryError if one differs."""
+    readings = grid.readings()
+    rng = np.random.default_rng(CHECK_SEED)
+    out = []
+    for approach in grid.approaches:
+        mine = sorted(k for k in rename if mapping[k][3] == approach)
+        if not mine:
+            continue
+        picked = rng.choice(len(mine), size=min(check, len(mine)), replace=False)
+        for old in (mine[int(i)] for i in sorted(picked)):
+            new, ri, d, a = mapping[old]
+            rows = runs[runs["run_key"] == old]
+            rid = str(rows["reading_id"].iloc[0])
+            tasks = make_tasks([d], [a], readings[ri], grid.params, grid.seed, 0, grid.episodes)
+            results: list[RunSummary] = [execute(t) for t in tasks]
+            label = f"{rid} {d} {a}"
+            fresh = _rows(new, rid, results)
+            if not _same_text(fresh, rows.assign(run_key=new), fresh.columns):
+                raise CarryError(
+                    f"{label}: the current code gives other numbers than the stored runs; "
+                    "they cannot be carried (run the sweep again); nothing changed"
+                )
+            if _has_degrees(a) and degrees is not None:
+                # (under the new key if an interrupted call renamed the degrees already)
+                theirs = degrees[degrees["run_key"].isin([old, new])].assign(run_key=new)
+                if not _same_text(_degree_rows(new, results), theirs, DEGREE_COLUMNS):
+                    raise CarryError(
+                        f"{label}: the current code gives other independent degrees than "
+                        "the stored ones; nothing changed"
+                    )
+            out.append(label)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m coordlearn.experiment.carry",
+        description="carry a sweep's stored runs to the current code version, after "
+        "checking that re-run cells give the stored numbers",
+    )
+    ap.add_argument("grid", help="the sweep's grid file (TOML)")
+    ap.add_argument("--out", required=True, help="the sweep's output folder")
+    ap.add_argument(
+        "--from",
+        dest="old",
+        default=None,
+        help=f"the stored runs' code version (default: the one in DIR/{CODE_VERSION_FILE})",
+    )
+    ap.add_argument(
+        "--check",
+        type=int,
+        default=CHECK_CELLS,
+        help=f"cells per approach run again first (default {CHECK_CELLS})",
+    )
+    args = ap.parse_args(argv)
+    try:
+        if args.check < 1:
+            raise CarryError(f"--check must be at least 1, got {args.check}")
+        grid = load_grid(args.grid)
+        with writer_lock(Path(args.out)):
+            result = carry(grid, args.out, args.old, args.check)
+    except (CarryError, SweepError, OutputError) as exc:
+        print(f"coordlearn: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            f"coordlearn: interrupted; each file in {args.out} is whole, and the same "
+            "command finishes the carry",
+            file=sys.stderr,
+        )
+        return 130
+    for label in result.checked:
+        print(f"checked {label}: the stored numbers", file=sys.stderr)
+    for path in result.paths:
+        print(f"wrote {path}", file=sys.stderr)
+    print(
+        f"{result.carried} cell(s) carried from {result.old} to {code_version()}, "
+        f"{result.already} already there; {len(result.checked)} run again and identical"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,110 @@
+"""Carrying stored runs across a code change (``python -m coordlearn.experiment.carry``): the
+runs are renamed only after re-run cells gave their stored bytes, and never partly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from coordlearn.experiment import carry, sweep
+from coordlearn.experiment.carry import CarryError
+from coordlearn.experiment.sweep import load_grid, run_sweep
+
+OLD, NEW = "0" * 16, "1" * 16  # two code versions, as run_key sees them
+GRID = """
+domains = ["HG", "MIT"]
+approaches = ["IL", "IDL"]
+runs = 2
+episodes = 200
+window = 50
+seed = 3
+[factors]
+step_cap = [250, 500]
+"""
+
+
+def sweep_under(version: str, grid: Path, out: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(sweep.CODE_VERSION_ENV, version)
+    run_sweep(load_grid(grid), out, progress=False)
+
+
+@pytest.fixture()
+def stored(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, Path]:
+    grid = tmp_path / "grid.toml"
+    grid.write_text(GRID, encoding="utf-8")
+    sweep_under(OLD, grid, tmp_path / "old", monkeypatch)
+    monkeypatch.setenv(sweep.CODE_VERSION_ENV, NEW)
+    return grid, tmp_path / "old"
+
+
+def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, monkeypatch):
+    grid, old = stored
+    result = carry.carry(load_grid(grid), old, OLD, check=1)
+    assert (result.carried, result.already, len(result.checked)) == (8, 0, 2)
+    after = run_sweep(load_grid(grid), old, progress=False)
+    assert after.ran == 0 and after.reused == 8  # nothing runs again
+    sweep_under(NEW, grid, tmp_path / "fresh", monkeypatch)
+    for name in ("runs.csv", "degrees.csv", "summary.csv", "independent_degrees.csv"):
+        assert (old / name).read_bytes() == (tmp_path / "fresh" / name).read_bytes(), name
+    # a second call finds every cell carried and changes nothing
+    again = carry.carry(load_grid(grid), old, OLD, check=1)
+    assert (again.carried, again.already) == (0, 8)
+    assert [p.name for p in again.paths] == ["code_version.csv"]
+    assert (old / "code_version.csv").read_text() == f"code_version\n{NEW}\n"
+
+
+def test_numbers_that_the_new_code_does_not_give_are_not_carried(stored):
+    grid, old = stored
+    runs = pd.read_csv(old / "runs.csv", dtype={"run_key": str})
+    runs.loc[3, "reward"] += 0.5  # as if the code change had moved one run's numbers
+    runs.to_csv(old / "runs.csv", index=False)
+    before = {p.name: p.read_bytes() for p in old.iterdir()}
+    with pytest.raises(CarryError, match="other numbers than the stored runs; .*nothing changed"):
+        carry.carry(load_grid(grid), old, OLD, check=8)  # every cell is run again
+    assert {p.name: p.read_bytes() for p in old.iterdir()} == before
+
+
+def test_a_folder_of_another_grid_is_refused(stored, tmp_path):
+    grid, old = stored
+    other = tmp_path / "other.toml"
+    other.write_text(GRID.replace("seed = 3", "seed = 4"), encoding="utf-8")
+    with pytest.raises(CarryError, match="are not this grid's under code version"):
+        carry.carry(load_grid(other), old, OLD)
+
+
+@pytest.mark.parametrize(
+    ("args", "problem"),
+    [
+        (["--from", "abc"], "--from must be a code version of 16 hex digits, got 'abc'"),
+        (["--from", OLD, "--check", "0"], "--check must be at least 1, got 0"),
+        (["--from", OLD, "--out", "NOWHERE"], "nowhere: no runs.csv to carry"),
+        (["--check", "1", "DROP_VERSION"], "has no code_version.csv: name the stored runs'"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(stored, tmp_path, capsys, args, problem):
+    grid, old = stored
+    if "DROP_VERSION" in args:
+        (old / "code_version.csv").unlink()
+        args = [a for a in args if a != "DROP_VERSION"]
+    args = [str(tmp_path / "nowhere") if a == "NOWHERE" else a for a in args]
+    out = ["--out", str(old)] if "--out" not in args else []
+    before = (old / "runs.csv").read_bytes()
+    assert carry.main([str(grid), *out, *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("coordlearn: ") and problem in err, err
+    assert err.count("\n") == 1
+    assert (old / "runs.csv").read_bytes() == before
+
+
+def test_the_command_carries_and_says_what_it_checked(stored, capsys):
+    grid, old = stored
+    # the stored runs' version is the one the sweep wrote beside them
+    assert (old / "code_version.csv").read_text() == f"code_version\n{OLD}\n"
+    assert carry.main([str(grid), "--out", str(old), "--check", "1"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip() == (
+        f"8 cell(s) carried from {OLD} to {NEW}, 0 already there; 2 run again and identical"
+    )
+    assert captured.err.count("the stored numbers") == 2
