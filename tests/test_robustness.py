@@ -20,7 +20,9 @@ def test_factor_effects_take_the_best_and_worst_change_per_open_point():
 
 def test_the_committed_identified_screen():
     screen = robustness.screen_scores("screen-identified")
-    assert len(screen) == 37 and screen["name"].is_unique
+    # 37 one-at-a-time readings of the open points and robot cells, 3 of MIT's 49-cell maps
+    assert len(screen) == 40 and screen["name"].is_unique
+    assert screen["name"].str.startswith("blocked_cells.MIT=").sum() == 3
     assert "identified" in set(screen["name"])
     assert screen["mean_z"].is_monotonic_increasing
     worst = robustness.worst_rows("screen-identified", "identified", n=2)
