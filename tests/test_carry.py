@@ -46,7 +46,7 @@ def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, mo
     after = run_sweep(load_grid(grid), old, progress=False)
     assert after.ran == 0 and after.reused == 8  # nothing runs again
     sweep_under(NEW, grid, tmp_path / "fresh", monkeypatch)
-    for name in ("runs.csv", "degrees.csv", "summary.csv", "independent_degrees.csv"):
+    for name in ("runs.csv", "degrees.csv", "summary.csv"):
         assert (old / name).read_bytes() == (tmp_path / "fresh" / name).read_bytes(), name
     # a second call finds every cell carried and changes nothing
     again = carry.carry(load_grid(grid), old, OLD, check=1)

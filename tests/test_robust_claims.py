@@ -26,11 +26,17 @@ def as_sweep(tmp_path_factory):
         rows.append({"reading_id": rid, "name": name, **r.fields()})
         sums.append(compare.load_summary(name).assign(reading_id=rid))
         xi = compare.load_degrees(name).drop(columns=["row", "col"])
-        degs.append(xi.assign(reading_id=rid))
+        # as a sweep stores them: by the run key of each cell, which summary.csv names
+        degs.append(xi.assign(run_key=rid + "-" + xi["domain"] + "-" + xi["approach"]))
     pd.DataFrame(rows).to_csv(folder / "readings.csv", index=False)
     summary = pd.concat(sums)
-    summary[["reading_id", *summary.columns[:-1]]].to_csv(folder / "summary.csv", index=False)
-    pd.concat(degs).to_csv(folder / "independent_degrees.csv", index=False)
+    summary = summary[["reading_id", *summary.columns[:-1]]]
+    summary = summary.assign(
+        run_key=summary["reading_id"] + "-" + summary["domain"] + "-" + summary["approach"]
+    )
+    summary.to_csv(folder / "summary.csv", index=False)
+    degrees = pd.concat(degs)[["run_key", "robot", "cell", "independent_degree"]]
+    degrees.to_csv(folder / "degrees.csv", index=False)
     return folder
 
 

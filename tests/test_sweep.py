@@ -517,14 +517,23 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     grid = load_grid(write(tmp_path, text))
     out = tmp_path / "out"
     first = run_sweep(grid, out, progress=False)
-    cells = pd.read_csv(out / "independent_degrees.csv")
+    cells = sweep.cell_degrees(out)
     n = 21  # HG's cells
     assert len(cells) == 2 * 2 * 2 * n  # 2 readings x (IDL, CL1) x 2 robots x N cells
     assert set(cells["approach"]) == {"IDL", "CL1"}
     assert cells["independent_degree"].between(0.0, 1.0).all()
+    # each cell's degrees are its runs' (summary.csv names the key), the same as one cell's
+    # own, and the two readings (step caps 250 and 1000) learn different degrees
+    summary = pd.read_csv(out / "summary.csv", dtype={"run_key": str})
+    stored = pd.read_csv(out / "degrees.csv", dtype={"run_key": str})
+    one = summary[(summary["approach"] == "IDL")].iloc[1]
+    mine = cells[(cells["reading_id"] == one["reading_id"]) & (cells["approach"] == "IDL")]
+    theirs = stored[stored["run_key"] == one["run_key"]]
+    assert mine["independent_degree"].tolist() == theirs["independent_degree"].tolist()
+    idl = cells[cells["approach"] == "IDL"].groupby("reading_id")["independent_degree"]
+    assert len({tuple(g) for _, g in idl}) == 2
     before = {
-        name: (out / name).read_bytes()
-        for name in ("runs.csv", "summary.csv", "degrees.csv", "independent_degrees.csv")
+        name: (out / name).read_bytes() for name in ("runs.csv", "summary.csv", "degrees.csv")
     }
     (out / "degrees.csv").unlink()  # as a store written before degrees were kept
     again = run_sweep(grid, out, progress=False)
@@ -644,7 +653,7 @@ def test_a_grid_reuses_the_cells_of_another_sweep_with_the_same_bytes(tmp_path):
         load_grid(write(tmp_path, reusing, "c.toml")), tmp_path / "c", progress=False
     )
     assert fresh.ran == 6 and result.ran == 2 and result.reused == 4  # only JSAL ran
-    for name in (*OUTPUTS, "degrees.csv", "independent_degrees.csv"):
+    for name in (*OUTPUTS, "degrees.csv"):
         assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes(), name
     # a folder that does not exist only saves nothing: its cells run here, the same bytes
     missing = both.replace("seed = 7\n", 'seed = 7\nreuse = ["a", "nowhere"]\n')

@@ -43,8 +43,9 @@ cell).
 A reading is named by :func:`reading_id`, a hash of its fields.
 
 **Independent degrees.**  The cells of IDL and CL also keep their mean independent degree
-per robot and cell in ``degrees.csv`` (by run key) and, per cell of the grid, in
-``independent_degrees.csv``: Fig. 7's claims are judged on them across readings.
+per robot and cell in ``degrees.csv`` (by run key; ``summary.csv`` names each cell's run
+key), and :func:`cell_degrees` gives them per cell of the grid: Fig. 7's claims are judged
+on them across readings.
 
 **Outputs are deterministic.**  Runs are stored cell by cell (atomically, at most every few
 seconds and whenever the sweep stops, even by an interruption), ``runs.csv`` is kept in the
@@ -1373,10 +1374,10 @@ def run_sweep(
         write_code_version(folder)
         paths += [folder / "readings.csv", folder / "summary.csv", folder / CODE_VERSION_FILE]
         if degrees.path.exists():
-            write_csv_atomic(
-                _cell_degrees(degrees.path, ids, cells, keys), folder / "independent_degrees.csv"
-            )
-            paths += [degrees.path, folder / "independent_degrees.csv"]
+            paths.append(degrees.path)
+        # earlier versions kept the degrees per cell in a file of their own, which would now
+        # describe another set than the one just written (cell_degrees() joins them instead)
+        (folder / "independent_degrees.csv").unlink(missing_ok=True)
     return SweepResult(
         folder,
         tuple(readings),
@@ -1399,8 +1400,9 @@ def _summary(
     cells: Sequence[tuple[int, str, str]],
     keys: Sequence[str],
 ) -> pd.DataFrame:
-    """One row per cell: the reading's id and the columns of Tables II and III, Step from
-    the reading's own metric (``steps_max`` or ``steps_mean`` of the stored runs)."""
+    """One row per cell: the reading's id, the columns of Tables II and III (Step from the
+    reading's own metric, ``steps_max`` or ``steps_mean`` of the stored runs) and the run key
+    of the cell's runs (in ``runs.csv`` and, for IDL and CL, ``degrees.csv``)."""
     by_key = {
         str(k): g.sort_values("run", kind="mergesort")
         for k, g in stored.groupby("run_key", sort=False)
@@ -1433,31 +1435,34 @@ def _summary(
         assert table is not None
         row = table.iloc[units[k, readings[ri].dynamics.step_metric]].to_dict()
         row["domain"] = d
-        rows.append({"reading_id": ids[ri], **row})
-    return pd.DataFrame(rows, columns=["reading_id", *SUMMARY_COLUMNS])
+        rows.append({"reading_id": ids[ri], **row, "run_key": k})
+    return pd.DataFrame(rows, columns=["reading_id", *SUMMARY_COLUMNS, "run_key"])
 
 
-def _cell_degrees(
-    path: Path,
-    ids: Sequence[str],
-    cells: Sequence[tuple[int, str, str]],
-    keys: Sequence[str],
-) -> pd.DataFrame:
-    """``independent_degrees.csv``: per cell of IDL or CL (reading, domain, approach), the
-    stored degrees (read back from the rounded file, as the summary is)."""
+#: The columns of :func:`cell_degrees` (those of ``coordlearn reproduce``'s
+#: ``independent_degrees.csv`` and the reading's id).
+CELL_DEGREE_COLUMNS = ("reading_id", "domain", "approach", "robot", "cell", "independent_degree")
+
+
+def cell_degrees(folder: str | Path) -> pd.DataFrame:
+    """A complete sweep's independent degrees per cell of IDL or CL: each row of
+    ``summary.csv`` (reading, domain, approach) joined by its run key with ``degrees.csv``;
+    an empty frame when the sweep has no IDL or CL cells."""
+    where = Path(folder)
+    path = where / "degrees.csv"
+    if not path.exists():
+        return pd.DataFrame(columns=list(CELL_DEGREE_COLUMNS))
     stored = pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
     stored = stored[stored["robot"] > 0]
-    by_key = {str(k): g for k, g in stored.groupby("run_key", sort=False)}
-    parts = []
-    for (ri, d, a), k in zip(cells, keys):
-        if k in by_key:
-            g = by_key[k].drop(columns="run_key")
-            parts.append(g.assign(reading_id=ids[ri], domain=d, approach=a))
-    cols = ["reading_id", "domain", "approach", "robot", "cell", "independent_degree"]
-    if not parts:
-        return pd.DataFrame(columns=cols)
-    out = pd.concat(parts, ignore_index=True)[cols]
-    return out.astype({"robot": int, "cell": int})
+    summary = pd.read_csv(where / "summary.csv", dtype={"reading_id": str, "run_key": str})
+    if "run_key" not in summary.columns:
+        raise SweepError(
+            f"{where / 'summary.csv'}: no run_key column (written by an older coordlearn); "
+            f"run the sweep again to rewrite it"
+        )
+    cells = summary[["reading_id", "domain", "approach", "run_key"]]
+    out = cells.merge(stored, on="run_key", how="inner", sort=False)[list(CELL_DEGREE_COLUMNS)]
+    return out.astype({"robot": int, "cell": int}).reset_index(drop=True)
 
 
 # ---------------------------------------------------------------------------- the command line
@@ -1534,6 +1539,7 @@ __all__ = [
     "SweepError",
     "SweepResult",
     "add_parser",
+    "cell_degrees",
     "code_version",
     "latin_hypercube",
     "load_grid",

@@ -33,6 +33,7 @@ import pandas as pd
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.experiment.sweep import cell_degrees
 from coordlearn.learners import approach_names
 from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value
 
@@ -41,14 +42,13 @@ TABLE_COLUMNS = ("reward", "collision_fraction", "steps", "states", "q_values")
 
 
 def load_sweep(folder: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """A sweep's ``readings.csv``, ``summary.csv`` and ``independent_degrees.csv`` (an empty
-    frame when the sweep has no IDL or CL cells)."""
+    """A sweep's ``readings.csv``, ``summary.csv`` and independent degrees per cell
+    (:func:`coordlearn.experiment.sweep.cell_degrees`; an empty frame when the sweep has no
+    IDL or CL cells)."""
     where = Path(folder)
     readings = pd.read_csv(where / "readings.csv", keep_default_na=False)
     summary = pd.read_csv(where / "summary.csv")
-    path = where / "independent_degrees.csv"
-    degrees = pd.read_csv(path) if path.exists() else pd.DataFrame()
-    return readings, summary, degrees
+    return readings, summary, cell_degrees(where)
 
 
 def whole_readings(summary: pd.DataFrame) -> list[str]:
