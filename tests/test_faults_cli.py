@@ -310,6 +310,10 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # as from a terminal: a shell starts background jobs with Ctrl-C ignored, and a
+        # process that inherits that keeps ignoring it (so would this child, if pytest ran
+        # in the background)
+        preexec_fn=_default_interrupts,
     )
     time.sleep(4)  # the workers are inside the compiled loop by now
     start = time.monotonic()
@@ -320,6 +324,10 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
     assert elapsed < 2.0, f"took {elapsed:.1f} s to stop"
     assert err.strip().splitlines()[-1] == f"coordlearn: interrupted; {out} is as it was"
     assert not out.exists()
+
+
+def _default_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 # ------------------------------------------------------------------ 5. sizes
