@@ -65,7 +65,8 @@ def test_the_sweeps_base_reading_is_the_committed_table(reading):
 
     sweep = pd.read_csv(data_dir() / "sweep" / f"tables-{reading}" / "summary.csv")
     ours = sweep[sweep["reading_id"] == reading_id(get_reading(reading))]
-    ours = ours.drop(columns="reading_id").set_index(["domain", "approach"]).sort_index()
+    ours = ours.drop(columns=["reading_id", "run_key"]).set_index(["domain", "approach"])
+    ours = ours.sort_index()
     committed = pd.read_csv(results_dir(reading) / "summary.csv")
     committed = committed.set_index(["domain", "approach"]).sort_index()
     assert ours.index.equals(committed.index) and len(ours) == 45

@@ -331,9 +331,11 @@ def test_one_go_writes_the_three_tables(one_go, small_grid):
     runs = pd.read_csv(out / "runs.csv")
     assert tuple(runs.columns) == sweep.RUN_COLUMNS and len(runs) == 12
     summary = pd.read_csv(out / "summary.csv")
-    assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS]
+    assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS, "run_key"]
     ids = [reading_id(r) for r in small_grid.readings()]
     assert list(summary["reading_id"]) == [ids[0], ids[0], ids[1], ids[1]]
+    # each row names the runs it summarises: the two readings (step caps) share none
+    assert list(summary["run_key"].astype(str)) == list(dict.fromkeys(runs["run_key"].astype(str)))
     assert list(summary["approach"]) == ["IL", "JSAL", "IL", "JSAL"]
     # Step is the reading's own metric (the identified reading's mean) of the stored runs
     first = runs[runs["run_key"] == runs["run_key"].iloc[0]]
