@@ -295,6 +295,16 @@ def test_every_page_renders_its_maths(site):
     assert not any(found.values()), "maths not rendered:\n" + failures(found)
 
 
+def test_no_page_shows_a_python_object_instead_of_its_value(html):
+    # a glued Markdown value under the {glue:text} role shows as its repr, not its text
+    found = {
+        page: sorted(set(re.findall(r"&lt;[\w.]+ object(?: at 0x[0-9a-f]+)?&gt;", text)))
+        for page in html_pages(html)
+        for text in [(html / page).read_text(encoding="utf-8")]
+    }
+    assert not any(found.values()), "Python objects in the text:\n" + failures(found)
+
+
 def test_no_internal_link_is_broken(site, html):
     ids = {page: set(r["ids"]) for page, r in site.pages.items()}
     links = {page: r["links"] for page, r in site.pages.items()}
