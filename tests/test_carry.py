@@ -53,6 +53,9 @@ def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, mo
     assert (again.carried, again.already) == (0, 8)
     assert [p.name for p in again.paths] == ["code_version.csv"]
     assert (old / "code_version.csv").read_text() == f"code_version\n{NEW}\n"
+    # from the folder's own version (now the current one): nothing to do
+    same = carry.carry(load_grid(grid), old, check=1)
+    assert (same.old, same.carried, same.already, same.checked, same.paths) == (NEW, 0, 8, (), ())
 
 
 def test_numbers_that_the_new_code_does_not_give_are_not_carried(stored):

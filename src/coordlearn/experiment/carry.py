@@ -134,6 +134,9 @@ def carry(
     if not re.fullmatch(r"[0-9a-f]{16}", old):
         raise CarryError(f"--from must be a code version of 16 hex digits, got {old!r}")
     now = code_version()
+    if old == now:  # the runs are the current code's already: nothing to rename or check
+        stored_keys = _read_runs(runs_path)["run_key"].nunique()
+        return CarryResult(old, 0, int(stored_keys), (), ())
     mapping = key_map(grid, old)
     new_keys = {v[0]: v for v in mapping.values()}
     runs = _read_runs(runs_path)
