@@ -177,6 +177,7 @@ def test_hinges_names_the_factor_whose_values_move_a_claim_most():
     split = robustness.factor_columns(readings)
     assert split["robot_cells.SUNY"].tolist() == ["[[1, 2], [7, 2]]"] + ["map"] * 5
     assert robustness._settle("SUNY cells").startswith("the robots' start cells on SUNY")
+    assert robustness._settle("MIT blocked cells") == "which free cells the paper's MIT map lacks"
     assert robustness._settle("action_noise").endswith("(an invented rule)")
     assert robustness._settle("step_cap") == "the paper's rule for step_cap"
     # idl_beats_il holds exactly when step_cap is 1000; step_order never holds

@@ -300,6 +300,8 @@ def _settle(factor: str) -> str:
     # what would fix the open point that a claim hinges on
     if factor == "nothing":
         return "the paper's rules for several open points together"
+    if factor.endswith(" blocked cells"):
+        return f"which free cells the paper's {factor.split()[0]} map lacks"
     if factor.endswith(" cells"):
         return f"the robots' start cells on {factor.split()[0]} (not in the paper)"
     if resolve(factor).invented:
