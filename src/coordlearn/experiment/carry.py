@@ -34,7 +34,7 @@ import argparse
 import re
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,6 +51,7 @@ from coordlearn.experiment.sweep import (
     SweepError,
     _degree_rows,
     _has_degrees,
+    _read_degrees,
     _read_runs,
     _rows,
     code_version,
@@ -97,15 +98,18 @@ def key_map(grid: Grid, old: str) -> dict[str, tuple[str, int, str, str]]:
     return out
 
 
-def _same_text(frame: pd.DataFrame, stored: pd.DataFrame, columns: Sequence[str]) -> bool:
-    # both through the file format: the fresh rows are rounded exactly as a flush rounds them
+def _same_text(
+    frame: pd.DataFrame,
+    stored: pd.DataFrame,
+    columns: Sequence[str],
+    read: Callable[[Path], pd.DataFrame],
+) -> bool:
+    # both through the file format (written, then read back by the store's own reader): the
+    # fresh rows are rounded exactly as a flush rounds them
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "runs.csv"
+        path = Path(tmp) / "rows.csv"
         write_csv_atomic(frame, path)
-        if list(columns) == list(DEGREE_COLUMNS):
-            fresh = pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
-        else:
-            fresh = _read_runs(path)
+        fresh = read(path)
     mine = stored.reset_index(drop=True)[list(columns)]
     return csv_text(fresh[list(columns)]) == csv_text(mine)
 
@@ -147,11 +151,7 @@ def carry(
             f"{runs_path}: {len(strangers)} stored cell(s) (e.g. {strangers[0]}) are not this "
             f"grid's under code version {old} or {now}; nothing changed"
         )
-    degrees = (
-        pd.read_csv(degrees_path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
-        if degrees_path.exists()
-        else None
-    )
+    degrees = _read_degrees(degrees_path) if degrees_path.exists() else None
     rename = {k: mapping[k][0] for k in stored if k in mapping}
     checked = _check(grid, runs, degrees, rename, mapping, check)
     paths: list[Path] = []
@@ -192,7 +192,7 @@ def _check(
             results: list[RunSummary] = [execute(t) for t in tasks]
             label = f"{rid} {d} {a}"
             fresh = _rows(new, rid, results)
-            if not _same_text(fresh, rows.assign(run_key=new), fresh.columns):
+            if not _same_text(fresh, rows.assign(run_key=new), fresh.columns, _read_runs):
                 raise CarryError(
                     f"{label}: the current code gives other numbers than the stored runs; "
                     "they cannot be carried (run the sweep again); nothing changed"
@@ -200,7 +200,9 @@ def _check(
             if _has_degrees(a) and degrees is not None:
                 # (under the new key if an interrupted call renamed the degrees already)
                 theirs = degrees[degrees["run_key"].isin([old, new])].assign(run_key=new)
-                if not _same_text(_degree_rows(new, results), theirs, DEGREE_COLUMNS):
+                if not _same_text(
+                    _degree_rows(new, results), theirs, DEGREE_COLUMNS, _read_degrees
+                ):
                     raise CarryError(
                         f"{label}: the current code gives other independent degrees than "
                         "the stored ones; nothing changed"

@@ -16,8 +16,7 @@ one.
 :func:`~coordlearn.experiment.readings.resolve` takes it) -> list of values, or
 ``robot_cells.<DOMAIN>`` -> list of (row, col) pairs, or ``blocked_cells.<DOMAIN>`` -> list
 of lists of (row, col) cells to block (``[]``: none, the map file's own).  ``mode = "grid"``
-crosses the
-factors; ``mode = "oat"`` changes one factor at a time from the base (the base reading
+crosses the factors; ``mode = "oat"`` changes one factor at a time from the base (the base reading
 itself first, then each other value of each factor: a one-at-a-time screen); ``mode =
 "sample"`` draws ``size`` readings as a Latin hypercube over the factors'
 value lists (each factor's levels balanced; among a few such draws the one whose readings
@@ -704,9 +703,9 @@ def list_grid_text(
     """A ``mode = "list"`` grid file that runs exactly these ``readings``: each one's
     departures from the ``base`` reading as a ``[[readings]]`` table (open points as
     ``group.name``, map changes as ``robot_cells.<DOMAIN>`` and ``blocked_cells.<DOMAIN>``).
-    :func:`load_grid` reads it
-    back to the same readings (the same :func:`reading_id`); ``comment`` opens the file and
-    ``reuse`` names other sweeps' folders (relative to the file's) to take stored cells from."""
+    :func:`load_grid` reads it back to the same readings (the same :func:`reading_id`);
+    ``comment`` opens the file and ``reuse`` names other sweeps' folders (relative to the
+    file's) to take stored cells from."""
     start = get_reading(base)
     start_fields = start.fields()
     lines = [f"# {line}".rstrip() for line in comment.splitlines()]
@@ -1015,6 +1014,11 @@ class _RunStore:
 DEGREE_COLUMNS = ("run_key", "robot", "cell", "independent_degree")
 
 
+def _read_degrees(path: Path) -> pd.DataFrame:
+    # the run keys as text (a key of digits only is not a number), an empty degree as NaN
+    return pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
+
+
 class _DegreeStore:
     """``degrees.csv``: the independent degrees of the stored cells, in the runs' order."""
 
@@ -1022,9 +1026,7 @@ class _DegreeStore:
         self.path = path
         self.rank = {key: i for i, key in enumerate(order)}
         if path.exists():
-            self.frame = pd.read_csv(
-                path, dtype={"run_key": str}, keep_default_na=False, na_values=[""]
-            )
+            self.frame = _read_degrees(path)
             if tuple(self.frame.columns) != DEGREE_COLUMNS:
                 raise SweepError(f"{path}: not a sweep's degrees file; choose another --out")
         else:
@@ -1088,9 +1090,7 @@ def _adopt(
     theirs = theirs[wanted]
     their_degrees = pd.DataFrame(columns=list(DEGREE_COLUMNS))
     if (other / "degrees.csv").exists():
-        their_degrees = pd.read_csv(
-            other / "degrees.csv", dtype={"run_key": str}, keep_default_na=False, na_values=[""]
-        )
+        their_degrees = _read_degrees(other / "degrees.csv")
     with_degrees = set(their_degrees["run_key"])
     for key, rows in theirs.groupby("run_key", sort=False):
         key = str(key)
@@ -1439,22 +1439,29 @@ def _summary(
     return pd.DataFrame(rows, columns=["reading_id", *SUMMARY_COLUMNS, "run_key"])
 
 
+def read_summary(folder: str | Path) -> pd.DataFrame:
+    """A sweep's ``summary.csv``, its reading ids and run keys as text."""
+    return pd.read_csv(Path(folder) / "summary.csv", dtype={"reading_id": str, "run_key": str})
+
+
 #: The columns of :func:`cell_degrees` (those of ``coordlearn reproduce``'s
 #: ``independent_degrees.csv`` and the reading's id).
 CELL_DEGREE_COLUMNS = ("reading_id", "domain", "approach", "robot", "cell", "independent_degree")
 
 
-def cell_degrees(folder: str | Path) -> pd.DataFrame:
+def cell_degrees(folder: str | Path, summary: pd.DataFrame | None = None) -> pd.DataFrame:
     """A complete sweep's independent degrees per cell of IDL or CL: each row of
-    ``summary.csv`` (reading, domain, approach) joined by its run key with ``degrees.csv``;
-    an empty frame when the sweep has no IDL or CL cells."""
+    ``summary.csv`` (reading, domain, approach; or of ``summary``, that file already read)
+    joined by its run key with ``degrees.csv``; an empty frame when the sweep has no IDL or
+    CL cells."""
     where = Path(folder)
     path = where / "degrees.csv"
     if not path.exists():
         return pd.DataFrame(columns=list(CELL_DEGREE_COLUMNS))
-    stored = pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
+    stored = _read_degrees(path)
     stored = stored[stored["robot"] > 0]
-    summary = pd.read_csv(where / "summary.csv", dtype={"reading_id": str, "run_key": str})
+    if summary is None:
+        summary = read_summary(where)
     if "run_key" not in summary.columns:
         raise SweepError(
             f"{where / 'summary.csv'}: no run_key column (written by an older coordlearn); "
@@ -1541,6 +1548,7 @@ __all__ = [
     "add_parser",
     "cell_degrees",
     "code_version",
+    "read_summary",
     "latin_hypercube",
     "load_grid",
     "main",

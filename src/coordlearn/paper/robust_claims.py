@@ -33,7 +33,7 @@ import pandas as pd
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.experiment.sweep import cell_degrees
+from coordlearn.experiment.sweep import cell_degrees, read_summary
 from coordlearn.learners import approach_names
 from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value
 
@@ -46,9 +46,9 @@ def load_sweep(folder: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataF
     (:func:`coordlearn.experiment.sweep.cell_degrees`; an empty frame when the sweep has no
     IDL or CL cells)."""
     where = Path(folder)
-    readings = pd.read_csv(where / "readings.csv", keep_default_na=False)
-    summary = pd.read_csv(where / "summary.csv")
-    return readings, summary, cell_degrees(where)
+    readings = pd.read_csv(where / "readings.csv", dtype={"reading_id": str}, keep_default_na=False)
+    summary = read_summary(where)  # read once: the degrees are joined to it by run key
+    return readings, summary, cell_degrees(where, summary)
 
 
 def whole_readings(summary: pd.DataFrame) -> list[str]:
