@@ -8,9 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coordlearn.experiment import carry, sweep
+from coordlearn.experiment import carry, run_keys
 from coordlearn.experiment.carry import CarryError
-from coordlearn.experiment.sweep import load_grid, run_sweep
+from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.sweep import run_sweep
 
 OLD, NEW = "0" * 16, "1" * 16  # two code versions, as run_key sees them
 GRID = """
@@ -26,7 +27,7 @@ step_cap = [250, 500]
 
 
 def sweep_under(version: str, grid: Path, out: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(sweep.CODE_VERSION_ENV, version)
+    monkeypatch.setenv(run_keys.CODE_VERSION_ENV, version)
     run_sweep(load_grid(grid), out, progress=False)
 
 
@@ -35,7 +36,7 @@ def stored(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, Path]
     grid = tmp_path / "grid.toml"
     grid.write_text(GRID, encoding="utf-8")
     sweep_under(OLD, grid, tmp_path / "old", monkeypatch)
-    monkeypatch.setenv(sweep.CODE_VERSION_ENV, NEW)
+    monkeypatch.setenv(run_keys.CODE_VERSION_ENV, NEW)
     return grid, tmp_path / "old"
 
 

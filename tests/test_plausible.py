@@ -6,7 +6,8 @@ from __future__ import annotations
 import pandas as pd
 
 from coordlearn.experiment import plausible as pl
-from coordlearn.experiment.sweep import load_grid, reading_id
+from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.run_keys import reading_id
 
 NAMED = ("screen-identified", "screen-literal")  # committed complete
 

@@ -121,7 +121,7 @@ def test_the_committed_rows_are_the_summaries_of_the_committed_runs():
 
 def test_a_reading_may_block_a_map_cell_and_says_so():
     from coordlearn.experiment.readings import reading_from_row
-    from coordlearn.experiment.sweep import reading_id
+    from coordlearn.experiment.run_keys import reading_id
 
     fewer = IDENTIFIED.replace(blocked_cells={"mit": [[6, 0]]})
     assert fewer.blocked_cells == {"MIT": ((6, 0),)}

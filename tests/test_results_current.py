@@ -60,7 +60,7 @@ def test_the_sweeps_base_reading_is_the_committed_table(reading):
     import numpy as np
 
     from coordlearn.experiment.readings import get_reading
-    from coordlearn.experiment.sweep import reading_id
+    from coordlearn.experiment.run_keys import reading_id
     from coordlearn.paths import data_dir
 
     sweep = pd.read_csv(data_dir() / "sweep" / f"tables-{reading}" / "summary.csv")

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from coordlearn.experiment.readings import get_reading
-from coordlearn.experiment.sweep import reading_id
+from coordlearn.experiment.run_keys import reading_id
 from coordlearn.paper import compare
 from coordlearn.paper import robust_claims as rc
 from coordlearn.paper.compare import CLAIMS

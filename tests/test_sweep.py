@@ -15,10 +15,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coordlearn.experiment import sweep
+from coordlearn.experiment import design, executors, grid_file, run_keys, run_store, sweep
+from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
 from coordlearn.experiment.readings import IDENTIFIED, reading_from_row
-from coordlearn.experiment.sweep import SweepError, load_grid, reading_id, run_key, run_sweep
+from coordlearn.experiment.run_keys import SweepError, reading_id, run_key
+from coordlearn.experiment.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "data" / "sweep" / "example.toml"
@@ -43,7 +45,7 @@ def pinned_code_version():
     # started later would then see another code version than this process (and refuse to
     # run).  Pin it for the module, to this process's own hash of the sources.
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(sweep.CODE_VERSION_ENV, sweep._source_digest())
+        mp.setenv(run_keys.CODE_VERSION_ENV, run_keys._source_digest())
         yield
 
 
@@ -241,7 +243,7 @@ def test_blocked_cells_factors_change_that_map_only(tmp_path):
     assert len(hg) == 1 and len(mit) == 3
     # a list grid carries the blocked cells (and robot cells next to them) through a file
     moved = readings[1].replace(robot_cells={**IDENTIFIED.robot_cells, "MIT": [[1, 1], [15, 3]]})
-    listed = sweep.list_grid_text(
+    listed = grid_file.list_grid_text(
         [readings[2], moved],
         base="identified",
         domains=["MIT"],
@@ -284,9 +286,9 @@ def test_a_sample_balances_every_factors_levels_and_has_distinct_readings(tmp_pa
 
 
 def test_a_full_size_latin_hypercube_is_the_whole_grid():
-    design = sweep.latin_hypercube([2, 3, 2], 12, seed=0)
-    assert sorted(map(tuple, design.tolist())) == sorted(np.ndindex(2, 3, 2))
-    big = sweep.latin_hypercube([5, 7], 30, seed=1)
+    whole = design.latin_hypercube([2, 3, 2], 12, seed=0)
+    assert sorted(map(tuple, whole.tolist())) == sorted(np.ndindex(2, 3, 2))
+    big = design.latin_hypercube([5, 7], 30, seed=1)
     for j, n in enumerate((5, 7)):
         assert set(Counter(big[:, j].tolist()).values()) <= {30 // n, -(-30 // n)}
 
@@ -302,7 +304,7 @@ def test_reading_ids_are_stable_hashes_of_the_fields_only(tmp_path):
     assert reading_id(IDENTIFIED) != rid
     code = (
         "from coordlearn.experiment.readings import IDENTIFIED as I\n"
-        "from coordlearn.experiment.sweep import reading_id\n"
+        "from coordlearn.experiment.run_keys import reading_id\n"
         "print(reading_id(I.replace(step_cap='250', **{'idl.decay': 'gamma_times_lambda'})))"
     )
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -329,7 +331,7 @@ def test_one_go_writes_the_three_tables(one_go, small_grid):
     out, result = one_go
     assert result.complete and result.executed == 12 and (result.ran, result.reused) == (4, 0)
     runs = pd.read_csv(out / "runs.csv")
-    assert tuple(runs.columns) == sweep.RUN_COLUMNS and len(runs) == 12
+    assert tuple(runs.columns) == run_store.RUN_COLUMNS and len(runs) == 12
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS, "run_key"]
     ids = [reading_id(r) for r in small_grid.readings()]
@@ -350,13 +352,13 @@ def test_a_resumed_sweep_writes_the_same_bytes_and_recomputes_nothing(
     one_go, small_grid, tmp_path, monkeypatch
 ):
     calls = []
-    real = sweep.execute
+    real = executors.execute
 
     def counting(task):
         calls.append((task.domain, task.approach, task.reading.dynamics.step_cap, task.run))
         return real(task)
 
-    monkeypatch.setattr(sweep, "execute", counting)
+    monkeypatch.setattr(executors, "execute", counting)
     first = run_sweep(small_grid, tmp_path, progress=False, limit=1)
     assert not first.complete and first.executed == 3 and first.summary is None
     assert not (tmp_path / "summary.csv").exists()
@@ -372,7 +374,7 @@ def test_a_resumed_sweep_writes_the_same_bytes_and_recomputes_nothing(
 
 def test_an_interrupted_sweep_keeps_its_finished_cells(one_go, small_grid, tmp_path, monkeypatch):
     calls = []
-    real = sweep.execute
+    real = executors.execute
 
     def failing(task):
         if len(calls) == 7:  # in the third cell
@@ -380,11 +382,11 @@ def test_an_interrupted_sweep_keeps_its_finished_cells(one_go, small_grid, tmp_p
         calls.append(task)
         return real(task)
 
-    monkeypatch.setattr(sweep, "execute", failing)
+    monkeypatch.setattr(executors, "execute", failing)
     with pytest.raises(RuntimeError, match="interrupted"):
         run_sweep(small_grid, tmp_path, progress=False)
     assert len(pd.read_csv(tmp_path / "runs.csv")) == 6  # the two finished cells
-    monkeypatch.setattr(sweep, "execute", real)
+    monkeypatch.setattr(executors, "execute", real)
     rest = run_sweep(small_grid, tmp_path, progress=False)
     assert (rest.reused, rest.executed) == (2, 6)
     same_files(one_go[0], tmp_path)
@@ -431,7 +433,7 @@ def test_a_foreign_runs_file_is_refused(small_grid, tmp_path):
 def test_a_worker_with_other_code_refuses_to_run(small_grid):
     task = make_tasks(["HG"], ["IL"], IDENTIFIED, small_grid.params, 0, 0, 300)[0]
     with pytest.raises(SweepError, match="code version"):
-        sweep._execute_checked(0, task, "not-this-code")
+        executors.execute_checked(0, task, "not-this-code")
 
 
 # ------------------------------------------------------------------- where it runs, same bytes
@@ -471,7 +473,7 @@ def test_ids_and_keys_see_only_departures_from_the_literal_reading():
     import hashlib
 
     from coordlearn.experiment.readings import LITERAL
-    from coordlearn.experiment.sweep import reading_id, run_key
+    from coordlearn.experiment.run_keys import reading_id, run_key
     from coordlearn.params import Parameters
 
     assert reading_id(LITERAL) == hashlib.sha256(b"{}").hexdigest()[:12]
@@ -495,8 +497,9 @@ def test_one_at_a_time_changes_one_factor_from_the_base(tmp_path):
         "step_cap = [250, 1000]\nswap_is_collision = [true, false]\n"
         '"robot_cells.PTG" = [[[6, 1], [7, 5]], [[0, 0], [6, 1]]]\n'
     )
+    from coordlearn.experiment.grid_file import load_grid
     from coordlearn.experiment.readings import IDENTIFIED
-    from coordlearn.experiment.sweep import load_grid, reading_id
+    from coordlearn.experiment.run_keys import reading_id
 
     readings = load_grid(path).readings()
     # the base, then only the values that differ from it (1000 and False are the base's)
@@ -519,7 +522,7 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     grid = load_grid(write(tmp_path, text))
     out = tmp_path / "out"
     first = run_sweep(grid, out, progress=False)
-    cells = sweep.cell_degrees(out)
+    cells = run_store.cell_degrees(out)
     n = 21  # HG's cells
     assert len(cells) == 2 * 2 * 2 * n  # 2 readings x (IDL, CL1) x 2 robots x N cells
     assert set(cells["approach"]) == {"IDL", "CL1"}
@@ -585,7 +588,7 @@ def test_a_list_grid_runs_exactly_the_readings_it_lists(tmp_path):
 
 def test_list_grid_text_round_trips_any_readings(tmp_path):
     sample = load_grid(EXAMPLE.with_name("screen-sample.toml")).readings()[:25]
-    text = sweep.list_grid_text(
+    text = grid_file.list_grid_text(
         sample,
         base="identified",
         domains=["HG", "MIT", "PTG", "CIT", "SUNY"],

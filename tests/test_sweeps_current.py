@@ -1,7 +1,7 @@
 """The committed sweeps (data/sweep/) are the runs the current code would make.
 
 Every run in a sweep's ``runs.csv`` is stored under a run key that hashes the code that
-determines its numbers (``sweep.code_version``).  After a change to that code the stored runs
+determines its numbers (``run_keys.code_version``).  After a change to that code the stored runs
 no longer match any key of their grid, and the book would read numbers that the code no
 longer computes; this test fails until the stored runs are carried to the new version
 (``python -m coordlearn.experiment.carry``, when the change keeps their numbers) or the sweeps
@@ -14,7 +14,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coordlearn.experiment.sweep import code_version, load_grid, run_key, stored_code_version
+from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.run_keys import code_version, run_key, stored_code_version
 
 SWEEPS = Path(__file__).resolve().parents[1] / "data" / "sweep"
 GRIDS = sorted(p for p in SWEEPS.glob("*.toml") if (SWEEPS / p.stem / "runs.csv").exists())

@@ -1,6 +1,6 @@
 """Carry a sweep's stored runs across a code change that leaves their numbers as they were.
 
-A run key (:func:`~coordlearn.experiment.sweep.run_key`) holds the code version, a hash of
+A run key (:func:`~coordlearn.experiment.run_keys.run_key`) holds the code version, a hash of
 every module that determines a run's numbers, so any edit of those modules makes every stored
 run stale, even one that adds a new open point whose default is the old behaviour (a new
 field, a new map change).  Running the whole study again costs hours; this module instead
@@ -41,24 +41,25 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from coordlearn.experiment.grid_file import Grid, load_grid
 from coordlearn.experiment.output import OutputError, writer_lock
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
 from coordlearn.experiment.reporting import csv_text, write_csv_atomic
-from coordlearn.experiment.sweep import (
+from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
-    DEGREE_COLUMNS,
-    Grid,
     SweepError,
-    _degree_rows,
-    _has_degrees,
-    _read_degrees,
-    _read_runs,
-    _rows,
     code_version,
-    load_grid,
     run_key,
     stored_code_version,
     write_code_version,
+)
+from coordlearn.experiment.run_store import (
+    DEGREE_COLUMNS,
+    degree_rows,
+    has_degrees,
+    read_degrees,
+    read_runs,
+    run_rows,
 )
 
 #: Cells per approach run again by default before any key is renamed.
@@ -139,11 +140,11 @@ def carry(
         raise CarryError(f"--from must be a code version of 16 hex digits, got {old!r}")
     now = code_version()
     if old == now:  # the runs are the current code's already: nothing to rename or check
-        stored_keys = _read_runs(runs_path)["run_key"].nunique()
+        stored_keys = read_runs(runs_path)["run_key"].nunique()
         return CarryResult(old, 0, int(stored_keys), (), ())
     mapping = key_map(grid, old)
     new_keys = {v[0]: v for v in mapping.values()}
-    runs = _read_runs(runs_path)
+    runs = read_runs(runs_path)
     stored = list(dict.fromkeys(runs["run_key"]))
     strangers = [k for k in stored if k not in mapping and k not in new_keys]
     if strangers:
@@ -151,7 +152,7 @@ def carry(
             f"{runs_path}: {len(strangers)} stored cell(s) (e.g. {strangers[0]}) are not this "
             f"grid's under code version {old} or {now}; nothing changed"
         )
-    degrees = _read_degrees(degrees_path) if degrees_path.exists() else None
+    degrees = read_degrees(degrees_path) if degrees_path.exists() else None
     rename = {k: mapping[k][0] for k in stored if k in mapping}
     checked = _check(grid, runs, degrees, rename, mapping, check)
     paths: list[Path] = []
@@ -191,18 +192,16 @@ def _check(
             tasks = make_tasks([d], [a], readings[ri], grid.params, grid.seed, 0, grid.episodes)
             results: list[RunSummary] = [execute(t) for t in tasks]
             label = f"{rid} {d} {a}"
-            fresh = _rows(new, rid, results)
-            if not _same_text(fresh, rows.assign(run_key=new), fresh.columns, _read_runs):
+            fresh = run_rows(new, rid, results)
+            if not _same_text(fresh, rows.assign(run_key=new), fresh.columns, read_runs):
                 raise CarryError(
                     f"{label}: the current code gives other numbers than the stored runs; "
                     "they cannot be carried (run the sweep again); nothing changed"
                 )
-            if _has_degrees(a) and degrees is not None:
+            if has_degrees(a) and degrees is not None:
                 # (under the new key if an interrupted call renamed the degrees already)
                 theirs = degrees[degrees["run_key"].isin([old, new])].assign(run_key=new)
-                if not _same_text(
-                    _degree_rows(new, results), theirs, DEGREE_COLUMNS, _read_degrees
-                ):
+                if not _same_text(degree_rows(new, results), theirs, DEGREE_COLUMNS, read_degrees):
                     raise CarryError(
                         f"{label}: the current code gives other independent degrees than "
                         "the stored ones; nothing changed"

@@ -31,8 +31,8 @@ import pandas as pd
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.grid_file import list_grid_text
 from coordlearn.experiment.readings import Reading, reading_from_row
-from coordlearn.experiment.sweep import list_grid_text
 from coordlearn.learners import approach_names
 from coordlearn.paths import data_dir
 

@@ -33,7 +33,7 @@ import pandas as pd
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.experiment.sweep import cell_degrees, read_summary
+from coordlearn.experiment.run_store import cell_degrees, read_summary
 from coordlearn.learners import approach_names
 from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value
 
@@ -43,7 +43,7 @@ TABLE_COLUMNS = ("reward", "collision_fraction", "steps", "states", "q_values")
 
 def load_sweep(folder: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """A sweep's ``readings.csv``, ``summary.csv`` and independent degrees per cell
-    (:func:`coordlearn.experiment.sweep.cell_degrees`; an empty frame when the sweep has no
+    (:func:`coordlearn.experiment.run_store.cell_degrees`; an empty frame when the sweep has no
     IDL or CL cells)."""
     where = Path(folder)
     readings = pd.read_csv(where / "readings.csv", dtype={"reading_id": str}, keep_default_na=False)

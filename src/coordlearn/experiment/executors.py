@@ -1,0 +1,97 @@
+"""Where a sweep's runs run: in this process, on worker processes (joblib) or on Dask.
+
+The numbers are the same wherever a run runs (they depend on its seed only); a worker that
+loaded other code than the sweep that computed the run keys is refused.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+from coordlearn.env.domains import load_domain
+from coordlearn.experiment.protocol import RunSummary, Task, execute
+from coordlearn.experiment.run_keys import SweepError, code_version
+from coordlearn.learners import get_spec
+
+
+def execute_checked(index: int, task: Task, version: str) -> tuple[int, RunSummary]:
+    """Run one task in a worker process; refuse if the worker loaded other code than the
+    process that computed the run keys (a file edited meanwhile, a cluster node with another
+    checkout), whose numbers would be stored under the wrong key."""
+    mine = code_version()
+    if mine != version:
+        raise SweepError(
+            f"a worker runs code version {mine}, the sweep {version}: the package's sources "
+            "changed during the sweep or differ between machines; run the sweep again"
+        )
+    return index, execute(task)
+
+
+def _cost_hint(task: Task) -> float:
+    return get_spec(task.approach).cost(load_domain(task.domain).n_cells)
+
+
+def results(tasks: Sequence[Task], jobs: int, dask: str | None) -> Iterator[tuple[int, RunSummary]]:
+    """(task index, result) as the runs finish, in this process, on ``jobs`` processes or on
+    Dask; the numbers are the same wherever a run runs (they depend on its seed only)."""
+    # The longest runs first (JSAL on the large maps), so that no worker ends alone.
+    order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
+    if dask is not None:
+        yield from _dask_results(tasks, order, jobs, dask)
+    elif jobs == 1 or len(tasks) <= 1:
+        for i, t in enumerate(tasks):
+            yield i, execute(t)
+    else:
+        import joblib  # type: ignore[import-untyped]
+
+        # loky keeps its worker processes between calls, so each compiles (or loads from
+        # Numba's cache) the loops once; results come back as they finish
+        parallel = joblib.Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered")
+        version = code_version()
+        yield from parallel(joblib.delayed(execute_checked)(i, tasks[i], version) for i in order)
+
+
+def _dask_results(
+    tasks: Sequence[Task], order: Sequence[int], jobs: int, address: str
+) -> Iterator[tuple[int, RunSummary]]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError(
+            "--dask needs Dask: pip install 'coordlearn[cluster]' (dask and distributed)"
+        ) from None
+    cluster = None
+    if address == "local":
+        cluster = LocalCluster(
+            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    try:
+        version = code_version()
+        futures = [
+            client.submit(execute_checked, i, tasks[i], version, pure=False, priority=-rank)
+            for rank, i in enumerate(order)
+        ]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def check_dask(dask: str | None) -> None:
+    if dask is None or dask == "local":
+        return
+    if not isinstance(dask, str) or ":" not in dask:
+        raise SweepError(
+            f"--dask takes local or a scheduler's address such as tcp://host:8786, got {dask!r}"
+        )
+
+
+__all__ = ["check_dask", "execute_checked", "results"]

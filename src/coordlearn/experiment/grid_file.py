@@ -1,0 +1,651 @@
+"""Grid files: the TOML file that describes a sweep, checked and turned into readings.
+
+A grid file names the domains, the approaches, the protocol (``runs``, ``episodes``,
+``window``, ``seed``), the base reading and what varies (see
+:mod:`coordlearn.experiment.sweep` for the modes and keys).  :func:`load_grid` reads and
+checks it (every mistake is one :class:`~coordlearn.experiment.run_keys.SweepError` naming the
+file, the key and the problem); :func:`list_grid_text` writes the ``mode = "list"`` file
+that runs exactly the readings given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+import json
+import math
+import tomllib
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.experiment.design import latin_hypercube
+from coordlearn.experiment.readings import (
+    LITERAL,
+    MAP_FIELDS,
+    READINGS,
+    Reading,
+    get_reading,
+    option_groups,
+    resolve,
+)
+from coordlearn.experiment.run_keys import SweepError, reading_id
+from coordlearn.learners import get_spec
+from coordlearn.open_points import OpenPoint
+from coordlearn.params import Parameters
+
+#: The keys a grid file may have.
+GRID_KEYS = (
+    "domains",
+    "approaches",
+    "runs",
+    "episodes",
+    "seed",
+    "base",
+    "mode",
+    "size",
+    "sample_seed",
+    "window",
+    "factors",
+    "readings",
+    "reuse",
+)
+MODES = ("grid", "sample", "oat", "list")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a grid: an open point (``name`` = ``group.field``), the robot cells of
+    one domain (``name`` = ``robot_cells.DOMAIN``) or the cells it blocks (``name`` =
+    ``blocked_cells.DOMAIN``), with its values (checked and coerced to the field's type; for
+    robot cells ``((row, col), (row, col))`` pairs, for blocked cells sorted tuples of
+    ``(row, col)``)."""
+
+    key: str
+    name: str
+    values: tuple[Any, ...]
+
+    @property
+    def map_field(self) -> str | None:
+        """``robot_cells`` or ``blocked_cells`` for a factor of a map, None for an open point."""
+        group = self.name.partition(".")[0]
+        return group if group in MAP_FIELDS else None
+
+    @property
+    def cells_of(self) -> str | None:
+        """The domain whose map this factor changes, or None for an open point."""
+        return self.name.partition(".")[2] if self.map_field else None
+
+    def label(self, value: Any) -> str:
+        if self.cells_of is not None:
+            return f"{self.key}={json.dumps([list(p) for p in value])}"
+        return f"{self.key}={value}"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A sweep as a grid file describes it (:func:`load_grid`).
+
+    Attributes:
+        path: the grid file (named in error messages).
+        domains, approaches: the cells of every reading, in this order.
+        runs, episodes, window: the protocol (window = the last episodes averaged).
+        seed: the master seed of every cell's runs.
+        base: the reading the factors change (``literal`` or ``identified``).
+        mode: ``grid`` (every combination), ``oat`` (one factor at a time from the base),
+            ``sample`` (a Latin hypercube) or ``list`` (the readings listed).
+        size, sample_seed: the sample's size and seed (``sample`` mode only).
+        factors: what varies, in the file's order (in ``list`` mode, every value that a
+            listed reading sets).
+        listed: ``list`` mode's readings, each as (factor index, value index) pairs.
+        reuse: other sweeps' output folders whose stored runs this sweep may take instead
+            of running them (the same run key: the same code, cell, protocol and seed).
+    """
+
+    path: Path
+    domains: tuple[str, ...]
+    approaches: tuple[str, ...]
+    runs: int
+    episodes: int
+    window: int
+    seed: int = 0
+    base: str = "identified"
+    mode: str = "grid"
+    size: int | None = None
+    sample_seed: int | None = None
+    factors: tuple[Factor, ...] = ()
+    listed: tuple[tuple[tuple[int, int], ...], ...] = ()
+    reuse: tuple[Path, ...] = ()
+
+    @property
+    def params(self) -> Parameters:
+        """Table I's parameters with this grid's protocol."""
+        return Parameters().replace(
+            runs=self.runs, episodes=self.episodes, averaged_episodes=self.window
+        )
+
+    @property
+    def combinations(self) -> int:
+        """The number of readings that crossing every factor would make."""
+        if self.mode == "list":
+            return len(self.listed)
+        return math.prod(len(f.values) for f in self.factors)
+
+    def readings(self) -> list[Reading]:
+        """The readings of the sweep: every combination of the factors (``grid``, the last
+        factor varying fastest) or the Latin hypercube sample (``sample``)."""
+        return list(self._readings)
+
+    @functools.cached_property
+    def _readings(self) -> tuple[Reading, ...]:
+        # computed once: main() and run_sweep() both ask, and a sample takes a moment to draw
+        levels = [len(f.values) for f in self.factors]
+        if self.mode == "oat":
+            return self._one_at_a_time()
+        if self.mode == "list":
+            return self._listed()
+        if self.mode == "sample":
+            assert self.size is not None and self.sample_seed is not None
+            design = latin_hypercube(levels, self.size, self.sample_seed)
+            combos: list[tuple[int, ...]] = [tuple(int(i) for i in row) for row in design]
+        else:
+            combos = list(itertools.product(*(range(n) for n in levels)))
+        base = get_reading(self.base)
+        try:
+            out = tuple(self._apply(base, combo) for combo in combos)
+        except ValueError as exc:  # a combination that the fields reject together
+            raise SweepError(f"{self.path}: factors: {exc}") from None
+        return out
+
+    def _one_at_a_time(self) -> tuple[Reading, ...]:
+        base = get_reading(self.base)
+        out, seen = [base], {reading_id(base)}
+        for factor in self.factors:
+            for value in factor.values:
+                try:
+                    reading = self._set(base, [(factor, value)])
+                except ValueError as exc:
+                    raise SweepError(f"{self.path}: factors.{factor.key}: {exc}") from None
+                if reading_id(reading) not in seen:  # the base's own value adds nothing
+                    seen.add(reading_id(reading))
+                    out.append(reading)
+        return tuple(out)
+
+    def _listed(self) -> tuple[Reading, ...]:
+        base = get_reading(self.base)
+        out: list[Reading] = []
+        seen: dict[str, int] = {}
+        for k, entry in enumerate(self.listed, start=1):
+            pairs = [(self.factors[f], self.factors[f].values[v]) for f, v in entry]
+            try:
+                reading = self._set(base, pairs)
+            except ValueError as exc:
+                raise SweepError(f"{self.path}: readings[{k}]: {exc}") from None
+            twin = seen.setdefault(reading_id(reading), k)
+            if twin != k:
+                raise SweepError(
+                    f"{self.path}: readings[{k}]: the same reading as readings[{twin}]"
+                )
+            out.append(reading)
+        return tuple(out)
+
+    def _set(self, base: Reading, pairs: list[tuple[Factor, Any]]) -> Reading:
+        values: dict[str, Any] = {}
+        cells = dict(base.robot_cells)
+        blocked = dict(base.blocked_cells)
+        for factor, value in pairs:
+            if factor.map_field == "robot_cells":
+                dom = load_domain(factor.cells_of or "")
+                if value == tuple(tuple(int(x) for x in dom.coords[s]) for s in dom.starts):
+                    cells.pop(dom.name, None)  # the map file's own cells: no departure
+                else:
+                    cells[dom.name] = value
+            elif factor.map_field == "blocked_cells":
+                blocked[factor.cells_of or ""] = value  # () blocks none: the map's own
+            else:
+                values[factor.name] = value
+        name = ",".join(f.label(v) for f, v in pairs) or base.name
+        return base.replace(name=name, robot_cells=cells, blocked_cells=blocked, **values)
+
+    def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
+        return self._set(base, [(f, f.values[i]) for f, i in zip(self.factors, combo)])
+
+
+def load_grid(path: str | Path) -> Grid:
+    """Read and check a grid file (TOML; see the module's docstring for its keys).
+
+    Raises:
+        SweepError: one line naming the file, the key and the problem.
+    """
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SweepError(f"{p}: no such grid file") from None
+    except OSError as exc:
+        raise SweepError(f"{p}: cannot read the grid file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{p}: not valid TOML: {exc}") from None
+    return _GridReader(p, raw).grid()
+
+
+class _GridReader:
+    """Checks the keys of one parsed grid file; every problem is one SweepError."""
+
+    def __init__(self, path: Path, raw: dict[str, Any]) -> None:
+        self.path, self.raw = path, raw
+
+    def fail(self, key: str, problem: str) -> SweepError:
+        return SweepError(f"{self.path}: {key}: {problem}")
+
+    def grid(self) -> Grid:
+        unknown = [k for k in self.raw if k not in GRID_KEYS]
+        if unknown:
+            raise self.fail(unknown[0], f"unknown key; the keys are {', '.join(GRID_KEYS)}")
+        for key in ("domains", "approaches", "runs", "episodes"):
+            if key not in self.raw:
+                raise self.fail(key, "missing; a grid needs domains, approaches, runs, episodes")
+        domains = self.names("domains", lambda n: self.domain_name("domains", n))
+        approaches = self.names("approaches", self.approach_name)
+        runs = self.integer("runs", 2, "at least 2 (for a confidence interval)")
+        episodes = self.integer("episodes", 2, "at least 2")
+        # The paper averages the last 2,000 of 10,000 episodes: the last fifth, at most 2,000.
+        window = self.integer("window", 1, "at least 1", default=min(2_000, episodes // 5))
+        if window >= episodes:
+            raise self.fail("window", f"must be below episodes ({episodes}), got {window}")
+        seed = self.integer("seed", 0, "a whole number >= 0", default=0)
+        base = self.choice("base", tuple(READINGS), "identified")
+        mode = self.choice("mode", MODES, "grid")
+        size = sample_seed = None
+        if mode == "sample":
+            for key in ("size", "sample_seed"):
+                if key not in self.raw:
+                    raise self.fail(key, 'missing (mode = "sample" needs size and sample_seed)')
+            size = self.integer("size", 1, "at least 1")
+            sample_seed = self.integer("sample_seed", 0, "a whole number >= 0")
+        else:
+            for key in ("size", "sample_seed"):
+                if key in self.raw:
+                    raise self.fail(key, 'only with mode = "sample"')
+        listed: tuple[tuple[tuple[int, int], ...], ...] = ()
+        if mode == "list":
+            if "factors" in self.raw:
+                raise self.fail("factors", 'not with mode = "list" (list the readings instead)')
+            factors, listed = self.listed(get_reading(base), domains)
+        else:
+            if "readings" in self.raw:
+                raise self.fail("readings", 'only with mode = "list"')
+            factors = self.factors(get_reading(base), domains)
+        grid = Grid(
+            path=self.path,
+            domains=domains,
+            approaches=approaches,
+            runs=runs,
+            episodes=episodes,
+            window=window,
+            seed=seed,
+            base=base,
+            mode=mode,
+            size=size,
+            sample_seed=sample_seed,
+            factors=factors,
+            listed=listed,
+            reuse=self.reuse(),
+        )
+        if size is not None and size > grid.combinations:
+            raise self.fail(
+                "size",
+                f"{size} is more than the {grid.combinations} readings the factors make; "
+                'use mode = "grid"',
+            )
+        grid.readings()  # combinations that the fields reject together fail here, not later
+        return grid
+
+    def names(self, key: str, check: Any) -> tuple[str, ...]:
+        value = self.raw[key]
+        if not isinstance(value, list) or not value:
+            raise self.fail(key, "must be a non-empty list of names")
+        out = [check(v) for v in value]
+        repeated = sorted({n for n in out if out.count(n) > 1})
+        if repeated:
+            raise self.fail(key, f"{repeated[0]} is listed twice")
+        return tuple(out)
+
+    def domain_name(self, key: str, name: Any) -> str:
+        upper = name.strip().upper() if isinstance(name, str) else None
+        if upper not in DOMAIN_NAMES:
+            raise self.fail(key, f"unknown domain {name!r}; choose from {', '.join(DOMAIN_NAMES)}")
+        return upper
+
+    def approach_name(self, name: Any) -> str:
+        if not isinstance(name, str):
+            raise self.fail("approaches", f"{name!r} is not a name")
+        try:
+            return get_spec(name).name
+        except KeyError as exc:
+            raise self.fail("approaches", str(exc.args[0])) from None
+
+    def integer(self, key: str, minimum: int, words: str, default: int | None = None) -> int:
+        if key not in self.raw and default is not None:
+            return default
+        value = self.raw[key]
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise self.fail(key, f"must be {words}, got {value!r}")
+        return value
+
+    def choice(self, key: str, choices: tuple[str, ...], default: str) -> str:
+        value = self.raw.get(key, default)
+        if value not in choices:
+            raise self.fail(key, f"must be one of {', '.join(choices)}, got {value!r}")
+        return str(value)
+
+    def factors(
+        self,
+        base: Reading,
+        domains: tuple[str, ...],
+        table: Mapping[str, Any] | None = None,
+        where: str = "factors",
+    ) -> tuple[Factor, ...]:
+        if table is None:
+            table = self.raw.get("factors", {})
+            if not isinstance(table, dict):
+                raise self.fail("factors", "must be a table: [factors] with open point = [values]")
+        prefix = where
+        out: list[Factor] = []
+        for key, values in _flatten(table):
+            where = f"{prefix}.{key}"
+            group, _, rest = key.partition(".")
+            if key in MAP_FIELDS:
+                raise self.fail(
+                    where, f"name the domain: {key}.<DOMAIN>, e.g. {key}.{_MAP_EXAMPLE[key]}"
+                )
+            if group == "robot_cells":
+                factor = self.cells_factor(where, key, rest, values, domains)
+            elif group == "blocked_cells":
+                factor = self.blocked_factor(where, key, rest, values, domains, base)
+            else:
+                factor = self.point_factor(where, key, values, base)
+            twin = next((f for f in out if f.name == factor.name), None)
+            if twin is not None:
+                raise self.fail(where, f"the same open point as {prefix}.{twin.key}")
+            out.append(factor)
+        return tuple(out)
+
+    def reuse(self) -> tuple[Path, ...]:
+        """``reuse``: folders (relative to the grid file's) of other sweeps to take runs from.
+        Reuse only saves time, so a folder that does not exist (yet) is passed over and its
+        cells run here; a path that is not a folder is an error."""
+        value = self.raw.get("reuse", [])
+        if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+            raise self.fail("reuse", "must be a list of folder names (other sweeps' --out)")
+        out = []
+        for v in value:
+            folder = (self.path.parent / v).resolve()
+            if folder.exists() and not folder.is_dir():
+                raise self.fail("reuse", f"{v}: not a folder (relative to {self.path.parent})")
+            out.append(folder)
+        return tuple(out)
+
+    def listed(
+        self, base: Reading, domains: tuple[str, ...]
+    ) -> tuple[tuple[Factor, ...], tuple[tuple[tuple[int, int], ...], ...]]:
+        """``list`` mode: the factors are every value that some listed reading sets (checked
+        like ``[factors]``), and each reading is the (factor, value) index pairs it sets."""
+        entries = self.raw.get("readings")
+        if not isinstance(entries, list) or not entries:
+            raise self.fail("readings", 'missing or empty; mode = "list" needs [[readings]] tables')
+        # Each key's values in the order of first use; compared as JSON, so that TOML's
+        # true and 1 (equal in Python) stay apart and the field's type check sees both.
+        keys: dict[str, list[Any]] = {}
+        spelled: dict[str, list[str]] = {}
+        flat: list[list[tuple[str, str]]] = []
+        for k, entry in enumerate(entries, start=1):
+            if not isinstance(entry, dict):
+                raise self.fail(f"readings[{k}]", "must be a table of open point = value")
+            pairs: list[tuple[str, str]] = []
+            for raw_key, value in _flatten(entry):
+                key = _canonical(raw_key)
+                if any(key == seen for seen, _ in pairs):
+                    raise self.fail(f"readings[{k}]", f"{raw_key} is set twice")
+                text = json.dumps(value)
+                if text not in spelled.setdefault(key, []):
+                    spelled[key].append(text)
+                    keys.setdefault(key, []).append(value)
+                pairs.append((key, text))
+            flat.append(pairs)
+        factors = self.factors(base, domains, table=keys, where="readings")
+        index = {f.key: i for i, f in enumerate(factors)}
+        listed = tuple(
+            tuple((index[key], spelled[key].index(text)) for key, text in pairs) for pairs in flat
+        )
+        return factors, listed
+
+    def point_factor(self, where: str, key: str, values: Any, base: Reading) -> Factor:
+        try:
+            op = resolve(key)
+        except KeyError as exc:
+            raise self.fail(where, str(exc.args[0])) from None
+        if values == "values":  # the declared defensible values
+            values = list(op.values)
+        if not isinstance(values, list) or not values:
+            raise self.fail(where, 'must be a non-empty list of values (or "values")')
+        kind = _field_kind(op)
+        name = f"{op.group}.{op.name}"
+        out = []
+        for v in values:
+            if not _is_kind(v, kind):
+                raise self.fail(where, f"{v!r} is not a {_KIND_WORDS[kind]}")
+            try:
+                reading = base.replace(**{name: v})  # the field's own checks
+            except ValueError as exc:
+                raise self.fail(where, f"{v!r} is rejected: {exc}") from None
+            out.append(_value(reading, op))
+        self.distinct(where, out)
+        return Factor(key, name, tuple(out))
+
+    def cells_factor(
+        self, where: str, key: str, domain: str, values: Any, domains: tuple[str, ...]
+    ) -> Factor:
+        name = self.domain_name(where, domain)
+        if name not in domains:
+            raise self.fail(where, f"{name} is not among the grid's domains")
+        if not isinstance(values, list) or not values:
+            raise self.fail(where, "must be a non-empty list of [[row, col], [row, col]] pairs")
+        dom = load_domain(name)
+        out = []
+        for v in values:
+            pair = _cell_pair(v)
+            if pair is None:
+                raise self.fail(where, f"{v!r} is not a pair [[row, col], [row, col]]")
+            for cell in pair:
+                try:
+                    dom.cell(*cell)
+                except ValueError as exc:
+                    raise self.fail(where, str(exc)) from None
+            if pair[0] == pair[1]:
+                raise self.fail(where, f"{v!r} puts both robots on the same cell")
+            out.append(pair)
+        self.distinct(where, out)
+        return Factor(key, f"robot_cells.{name}", tuple(out))
+
+    def blocked_factor(
+        self,
+        where: str,
+        key: str,
+        domain: str,
+        values: Any,
+        domains: tuple[str, ...],
+        base: Reading,
+    ) -> Factor:
+        name = self.domain_name(where, domain)
+        if name not in domains:
+            raise self.fail(where, f"{name} is not among the grid's domains")
+        if not isinstance(values, list) or not values:
+            raise self.fail(
+                where, "must be a non-empty list of cell lists, e.g. [[], [[2, 0]]] ([] = none)"
+            )
+        out = []
+        for v in values:
+            cells = [_cell(c) for c in v] if isinstance(v, list) else [None]
+            if any(c is None for c in cells):
+                raise self.fail(where, f"{v!r} is not a list of [row, col] cells")
+            try:
+                reading = base.replace(blocked_cells={name: cells})  # the map's own checks
+            except ValueError as exc:
+                raise self.fail(where, f"{v!r} is rejected: {exc}") from None
+            out.append(reading.blocked_cells.get(name, ()))
+        self.distinct(where, out)
+        return Factor(key, f"blocked_cells.{name}", tuple(out))
+
+    def distinct(self, where: str, values: list[Any]) -> None:
+        for i, v in enumerate(values):
+            if v in values[:i]:
+                raise self.fail(where, f"{v!r} is listed twice")
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    # An unquoted dotted key (idl.decay = [...]) makes a nested table in TOML; read it as the
+    # quoted key ("idl.decay" = [...]) that it was meant to be.
+    for key, value in table.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
+_KIND_WORDS = {
+    "bool": "boolean (true or false)",
+    "int": "whole number",
+    "float": "number",
+    "str": "string",
+}
+
+
+def _canonical(key: str) -> str:
+    # one spelling per factor in list mode: group.name, robot_cells.<DOMAIN in capitals>
+    group, _, rest = key.partition(".")
+    if group in MAP_FIELDS:
+        return f"{group}.{rest.strip().upper()}" if rest else key
+    try:
+        op = resolve(key)
+    except KeyError:
+        return key  # reported by the factor's own checks
+    return f"{op.group}.{op.name}"
+
+
+def _field_kind(op: OpenPoint) -> str:
+    owner = type(LITERAL.options(op.group)) if op.group in option_groups() else DynamicsConfig
+    kind = {f.name: f.type for f in dataclasses.fields(owner)}[op.name]
+    kind = kind if isinstance(kind, str) else getattr(kind, "__name__", str(kind))
+    return kind if kind in _KIND_WORDS else "str"
+
+
+def _is_kind(value: Any, kind: str) -> bool:
+    # TOML has its own types: only a TOML boolean is a boolean, only an integer a whole number
+    if kind == "bool":
+        return isinstance(value, bool)
+    if isinstance(value, bool):
+        return False
+    if kind == "int":
+        return isinstance(value, int)
+    if kind == "float":
+        return isinstance(value, (int, float)) and math.isfinite(value)
+    return isinstance(value, str)
+
+
+def _value(reading: Reading, op: OpenPoint) -> Any:
+    # the value as the reading holds it (coerced to the field's type)
+    for point, value in reading.settings():
+        if (point.group, point.name) == (op.group, op.name):
+            return value
+    raise KeyError(op.name)  # pragma: no cover - resolve() found it among the settings
+
+
+#: The example domain named when a map factor lacks one.
+_MAP_EXAMPLE = {"robot_cells": "SUNY", "blocked_cells": "MIT"}
+
+
+def _cell(v: Any) -> tuple[int, int] | None:
+    # one [row, col] cell of a grid file: two TOML integers
+    ok = isinstance(v, list) and len(v) == 2
+    ok = ok and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+    return (int(v[0]), int(v[1])) if ok else None
+
+
+def _cell_pair(value: Any) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    if not isinstance(value, list) or len(value) != 2:
+        return None
+    a, b = _cell(value[0]), _cell(value[1])
+    return (a, b) if a is not None and b is not None else None
+
+
+def list_grid_text(
+    readings: Sequence[Reading],
+    *,
+    base: str,
+    domains: Sequence[str],
+    approaches: Sequence[str],
+    runs: int,
+    episodes: int,
+    window: int,
+    seed: int,
+    comment: str = "",
+    reuse: Sequence[str] = (),
+) -> str:
+    """A ``mode = "list"`` grid file that runs exactly these ``readings``: each one's
+    departures from the ``base`` reading as a ``[[readings]]`` table (open points as
+    ``group.name``, map changes as ``robot_cells.<DOMAIN>`` and ``blocked_cells.<DOMAIN>``).
+    :func:`load_grid` reads it back to the same readings (the same :func:`reading_id`);
+    ``comment`` opens the file and ``reuse`` names other sweeps' folders (relative to the
+    file's) to take stored cells from."""
+    start = get_reading(base)
+    start_fields = start.fields()
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    lines += [
+        f"domains = {_toml(list(domains))}",
+        f"approaches = {_toml(list(approaches))}",
+        f"runs = {runs}",
+        f"episodes = {episodes}",
+        f"window = {window}",
+        f"seed = {seed}",
+        f'base = "{start.name}"',
+        'mode = "list"',
+    ]
+    if reuse:
+        lines.append(f"reuse = {_toml(list(reuse))}")
+    for reading in readings:
+        lines += ["", "[[readings]]"]
+        for key, value in reading.fields().items():
+            if key not in MAP_FIELDS and value != start_fields[key]:
+                lines.append(f'"{key}" = {_toml(value)}')
+        for name in DOMAIN_NAMES:
+            own, theirs = reading.domain(name), start.domain(name)
+            pair = [[int(x) for x in own.coords[s]] for s in own.starts]
+            if pair != [[int(x) for x in theirs.coords[s]] for s in theirs.starts]:
+                lines.append(f'"robot_cells.{name}" = {_toml(pair)}')
+            own_blocked = reading.blocked_cells.get(name, ())
+            if own_blocked != start.blocked_cells.get(name, ()):
+                lines.append(f'"blocked_cells.{name}" = {_toml([list(c) for c in own_blocked])}')
+    return "\n".join(lines) + "\n"
+
+
+def _toml(value: Any) -> str:
+    # the few TOML values a reading holds: booleans, numbers, strings and lists of them
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")
+
+
+__all__ = ["GRID_KEYS", "MODES", "Factor", "Grid", "list_grid_text", "load_grid"]

@@ -1,0 +1,194 @@
+"""Reading ids, run keys and the code version: what names a reading and the runs of a cell.
+
+A reading is named by :func:`reading_id`, a hash of its departures from the literal reading.
+The runs of one (reading, domain, approach) cell are stored under a *run key*
+(:func:`run_key`), a hash of exactly what determines their numbers; the code that computes
+them is named by :func:`code_version`.
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import hashlib
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+import coordlearn
+from coordlearn.env.domains import Domain
+from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.experiment.readings import LITERAL, Reading
+from coordlearn.experiment.reporting import write_csv_atomic
+from coordlearn.learners import get_spec
+from coordlearn.params import Parameters
+
+
+class SweepError(ValueError):
+    """A bad grid file or sweep argument; the message is one line naming the file and key."""
+
+
+#: Setting this environment variable pins the code version of :func:`code_version`: for a
+#: change known to leave every number as it was (a comment), so that stored runs stay valid,
+#: and for tests that must not depend on other files being edited meanwhile.
+CODE_VERSION_ENV = "COORDLEARN_SWEEP_CODE_VERSION"
+
+
+def reading_id(reading: Reading) -> str:
+    """A short stable name of a reading: 12 hex digits of the SHA-256 of the fields where it
+    departs from the literal reading (sorted JSON; the reading's name is not part of it).
+
+    Only the departures count, so that a new open point, declared later with the literal
+    reading's value as its default, leaves every earlier reading's id (and run) as it was.
+    """
+    blob = json.dumps(_departures(reading.fields(), LITERAL.fields()), sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def _departures(values: dict[str, Any], literal: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in values.items() if k not in literal or v != literal[k]}
+
+
+#: The modules whose code determines a run's numbers (the rest only moves or shows them).
+NUMBER_MODULES = (
+    "env",
+    "learners",
+    "experiment/protocol.py",
+    "experiment/metrics.py",
+    "experiment/readings.py",
+    "params.py",
+    "compiled.py",
+)
+
+
+def code_version() -> str:
+    """A hash (16 hex digits) of the code that determines a run's numbers, computed once per
+    process; or the value of ``$COORDLEARN_SWEEP_CODE_VERSION`` (:data:`CODE_VERSION_ENV`).
+
+    It hashes the syntax trees of :data:`NUMBER_MODULES` without their docstrings, so that a
+    comment, a docstring or a reformatting keeps the stored runs, while any change to the
+    code itself makes them stale.
+    """
+    return os.environ.get(CODE_VERSION_ENV) or _source_digest()
+
+
+@functools.cache
+def _source_digest() -> str:
+    root = Path(coordlearn.__file__).resolve().parent
+    files: list[Path] = []
+    for name in NUMBER_MODULES:
+        path = root / name
+        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    digest = hashlib.sha256()
+    for path in files:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (
+                isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef))
+                and body
+                and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)
+            ):
+                node.body = body[1:] or [ast.Pass()]
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(ast.dump(tree, include_attributes=False).encode() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+#: The file of a complete sweep's folder that names the code version of its runs (the one
+#: from which :mod:`coordlearn.experiment.carry` carries them after a code change).
+CODE_VERSION_FILE = "code_version.csv"
+
+
+def write_code_version(folder: Path, version: str | None = None) -> None:
+    """Write ``code_version.csv`` (one column, one row: the current code version)."""
+    frame = pd.DataFrame({"code_version": [code_version() if version is None else version]})
+    write_csv_atomic(frame, folder / CODE_VERSION_FILE)
+
+
+def stored_code_version(folder: Path) -> str | None:
+    """The code version named by ``folder/code_version.csv``, or None if there is none."""
+    path = folder / CODE_VERSION_FILE
+    if not path.is_file():
+        return None
+    try:
+        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+        return str(frame["code_version"].iloc[0])
+    except (KeyError, IndexError, ValueError, pd.errors.EmptyDataError):
+        raise SweepError(f"{path}: not a sweep's code version file") from None
+
+
+def _domain_digest(domain: Domain) -> str:
+    # the map as the run sees it (cells, moves, robot cells, goals): a map file edited since
+    # the runs were stored gives other keys, and equal robot cells give equal keys however
+    # the reading spells them
+    digest = hashlib.sha256(domain.name.encode())
+    for part in (domain.coords, domain.moves, np.array(domain.starts), np.array(domain.goals)):
+        arr = np.ascontiguousarray(part, dtype=np.int64)
+        digest.update(repr(arr.shape).encode())
+        digest.update(arr.tobytes())
+    return digest.hexdigest()[:16]
+
+
+def run_key(
+    reading: Reading,
+    domain: str,
+    approach: str,
+    params: Parameters,
+    seed: int,
+    code: str | None = None,
+) -> str:
+    """The key of the runs of one cell: a hash of what determines their numbers.
+
+    That is the code (:func:`code_version`, or ``code``: another version's keys, for
+    :mod:`coordlearn.experiment.carry`), the approach, the domain as ``reading`` uses it
+    (its map and robot cells), the master seed, the protocol (``params``: runs, episodes,
+    window, ...), every dynamics field except ``step_metric`` (both Step metrics are stored),
+    and the options of the one option group the approach reads (none for IL and JSAL).
+    """
+    spec = get_spec(approach)
+    # only what departs from the defaults, so that a new open point (defaulting to the old
+    # behaviour) keeps every stored run
+    dynamics = _departures(asdict(reading.dynamics), asdict(DynamicsConfig()))
+    dynamics.pop("step_metric", None)
+    dom = reading.domain(domain)
+    blob = {
+        "code": code_version() if code is None else code,
+        "approach": spec.name,
+        "domain": dom.name,
+        "map": _domain_digest(dom),
+        "seed": int(seed),
+        "runs": params.runs,
+        "episodes": params.episodes,
+        "window": params.averaged_episodes,
+        "parameters": asdict(params),
+        "dynamics": dynamics,
+        "options": None
+        if spec.options is None
+        else [
+            spec.options,
+            _departures(asdict(reading.options(spec.options)), asdict(spec.default_options)),
+        ],
+    }
+    text = json.dumps(blob, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+__all__ = [
+    "CODE_VERSION_ENV",
+    "CODE_VERSION_FILE",
+    "NUMBER_MODULES",
+    "SweepError",
+    "code_version",
+    "reading_id",
+    "run_key",
+    "stored_code_version",
+    "write_code_version",
+]
