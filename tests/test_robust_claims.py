@@ -36,7 +36,7 @@ def as_sweep(tmp_path_factory):
     )
     summary.to_csv(folder / "summary.csv", index=False)
     degrees = pd.concat(degs)[["run_key", "robot", "cell", "independent_degree"]]
-    degrees.to_csv(folder / "degrees.csv", index=False)
+    degrees.to_csv(folder / "degrees.csv.gz", index=False)
     return folder
 
 

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import math
 import subprocess
@@ -15,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from coordlearn.env.domains import load_domain
 from coordlearn.experiment import design, executors, grid_file, run_keys, run_store, sweep
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
@@ -24,7 +26,7 @@ from coordlearn.experiment.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "data" / "sweep" / "example.toml"
-OUTPUTS = ("runs.csv", "readings.csv", "summary.csv")
+OUTPUTS = ("runs.csv.gz", "readings.csv", "summary.csv")
 
 # The small grid of the resume and determinism tests: 2 readings x HG x IL/JSAL, 3 x 300.
 SMALL = """
@@ -176,6 +178,29 @@ def test_the_example_grid_crosses_its_two_factors():
                 ("[[], [[2, 0]], [[2, 0]]]", "listed twice"),
             ]
         ),
+        (
+            grid_text(
+                domains='["MIT"]',
+                factors='"blocked_cells.MIT" = [[], [[2, 0]]]\n'
+                '"robot_cells.MIT" = [[[2, 0], [16, 2]]]',
+            ),
+            "factors.robot_cells.MIT",
+            "[2, 0] is a cell that a reading blocks",
+        ),
+        (grid_text(factors='"robot_cells.SUNY" = "all"'), "factors.robot_cells.SUNY", "pairs"),
+        (grid_text("fixed = 3"), "fixed", "must be a table"),
+        (grid_text("[fixed]\nstep_cap = [250]"), "fixed.step_cap", "not a whole number"),
+        (grid_text("[fixed]\nnonsense = 1"), "fixed.nonsense", "unknown open point"),
+        (
+            grid_text('[fixed]\n"robot_cells.SUNY" = "pairs"'),
+            "fixed.robot_cells.SUNY",
+            "not a pair",
+        ),
+        (
+            grid_text("[fixed]\nstep_cap = 250", factors="step_cap = [500, 1000]"),
+            "fixed.step_cap",
+            "also varies",
+        ),
     ],
 )
 def test_each_bad_grid_gives_one_clear_error(tmp_path, text, key, problem):
@@ -258,6 +283,46 @@ def test_blocked_cells_factors_change_that_map_only(tmp_path):
     assert [r.fields() for r in back] == [readings[2].fields(), moved.fields()]
 
 
+def test_pairs_enumerate_every_unordered_pair_of_cells_that_no_reading_blocks(tmp_path):
+    text = grid_text(
+        domains='["HG", "MIT"]',
+        mode='"grid"',
+        factors='"blocked_cells.MIT" = [[[2, 0]]]\n"robot_cells.MIT" = "pairs"',
+    )
+    grid = load_grid(write(tmp_path, text))
+    readings = grid.readings()
+    free = load_domain("MIT").n_cells - 1  # 50 cells, one blocked in every reading
+    assert len(readings) == free * (free - 1) // 2 == 1176
+    pairs = [r.robot_cells.get("MIT") for r in readings]
+    own = ((0, 2), (16, 2))  # the map file's pair is no departure: the base's cells
+    assert pairs.count(None) == 1 and own not in pairs
+    named = [p or own for p in pairs]
+    assert len(set(named)) == len(named)
+    assert all(a < b and (2, 0) not in (a, b) for a, b in named)  # unordered, never blocked
+    assert readings[0].name == "blocked_cells.MIT=[[2, 0]],robot_cells.MIT=[[0, 2], [1, 1]]"
+    # HG is the same in every reading: its cells share one run key
+    assert len({run_key(r, "HG", "IL", grid.params, 0) for r in readings}) == 1
+
+
+def test_a_fixed_table_makes_any_reading_a_base(tmp_path):
+    fixed = '[fixed]\nstep_cap = 250\n"baselines.tie_break" = "first"\n'
+    fixed += '"robot_cells.SUNY" = [[7, 5], [13, 5]]\n'
+    text = grid_text(fixed, mode='"oat"', factors="initial_q = [0.0, 5.0]")
+    grid = load_grid(write(tmp_path, text))
+    base = IDENTIFIED.replace(
+        step_cap=250,
+        tie_break="first",
+        robot_cells={**IDENTIFIED.robot_cells, "SUNY": [[7, 5], [13, 5]]},
+    )
+    assert grid.base_reading.fields() == base.fields()
+    assert grid.base_reading.name.startswith("identified+")
+    readings = grid.readings()
+    assert [reading_id(r) for r in readings] == [
+        reading_id(base),  # the base (initial_q 5.0 is its own value) and the one change
+        reading_id(base.replace(initial_q=0.0)),
+    ]
+
+
 # ---------------------------------------------------------------------------- sample designs
 
 
@@ -330,7 +395,7 @@ def one_go(small_grid, tmp_path_factory):
 def test_one_go_writes_the_three_tables(one_go, small_grid):
     out, result = one_go
     assert result.complete and result.executed == 12 and (result.ran, result.reused) == (4, 0)
-    runs = pd.read_csv(out / "runs.csv")
+    runs = pd.read_csv(out / "runs.csv.gz")
     assert tuple(runs.columns) == run_store.RUN_COLUMNS and len(runs) == 12
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS, "run_key"]
@@ -362,7 +427,7 @@ def test_a_resumed_sweep_writes_the_same_bytes_and_recomputes_nothing(
     first = run_sweep(small_grid, tmp_path, progress=False, limit=1)
     assert not first.complete and first.executed == 3 and first.summary is None
     assert not (tmp_path / "summary.csv").exists()
-    assert len(pd.read_csv(tmp_path / "runs.csv")) == 3
+    assert len(pd.read_csv(tmp_path / "runs.csv.gz")) == 3
     rest = run_sweep(small_grid, tmp_path, progress=False)
     assert rest.complete and (rest.reused, rest.ran, rest.executed) == (1, 3, 9)
     assert len(calls) == 12 and len(set(calls)) == 12  # no run was computed twice
@@ -385,7 +450,7 @@ def test_an_interrupted_sweep_keeps_its_finished_cells(one_go, small_grid, tmp_p
     monkeypatch.setattr(executors, "execute", failing)
     with pytest.raises(RuntimeError, match="interrupted"):
         run_sweep(small_grid, tmp_path, progress=False)
-    assert len(pd.read_csv(tmp_path / "runs.csv")) == 6  # the two finished cells
+    assert len(pd.read_csv(tmp_path / "runs.csv.gz")) == 6  # the two finished cells
     monkeypatch.setattr(executors, "execute", real)
     rest = run_sweep(small_grid, tmp_path, progress=False)
     assert (rest.reused, rest.executed) == (2, 6)
@@ -411,7 +476,7 @@ def test_readings_that_differ_only_in_idl_options_or_the_metric_share_runs(tmp_p
     assert (result.cells, result.distinct, result.executed) == (8, 2, 6)
     summary = result.summary
     assert summary is not None and len(summary) == 8
-    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv.gz")
     il = runs[runs["approach"] == "IL"]
     by_metric = summary[summary["approach"] == "IL"].set_index("reading_id")["steps"]
     for r in grid.readings():
@@ -424,16 +489,33 @@ def test_readings_that_differ_only_in_idl_options_or_the_metric_share_runs(tmp_p
     assert run_key(a, "HG", "IDL", grid.params, 7) != run_key(b, "HG", "IDL", grid.params, 7)
 
 
-def test_a_foreign_runs_file_is_refused(small_grid, tmp_path):
-    (tmp_path / "runs.csv").write_text("key,candidate\nx,y\n")
+@pytest.mark.parametrize("compressed", [False, True])
+def test_a_foreign_runs_file_is_refused(small_grid, tmp_path, compressed):
+    text = "key,candidate\nx,y\n"
+    store = tmp_path / "runs.csv.gz"
+    store.write_bytes(gzip.compress(text.encode()) if compressed else text.encode())
+    with pytest.raises(SweepError, match="no code_version.csv beside it"):
+        run_sweep(small_grid, tmp_path, progress=False)
+    run_keys.write_code_version(tmp_path)
     with pytest.raises(SweepError, match="not a sweep's runs file"):
         run_sweep(small_grid, tmp_path, progress=False)
+
+
+def test_a_folder_of_other_code_or_of_the_older_layout_is_refused(small_grid, tmp_path):
+    run_sweep(small_grid, tmp_path / "a", progress=False, limit=1)
+    run_keys.write_code_version(tmp_path / "a", "0" * 16)  # as if the code had changed since
+    with pytest.raises(SweepError, match=r"code version 0{16}, the package is .*carry them"):
+        run_sweep(small_grid, tmp_path / "a", progress=False)
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "runs.csv").write_text("run_key\n")
+    with pytest.raises(SweepError, match=r"older layout \(runs.csv\); convert them first"):
+        run_sweep(small_grid, tmp_path / "b", progress=False)
 
 
 def test_a_worker_with_other_code_refuses_to_run(small_grid):
     task = make_tasks(["HG"], ["IL"], IDENTIFIED, small_grid.params, 0, 0, 300)[0]
     with pytest.raises(SweepError, match="code version"):
-        executors.execute_checked(0, task, "not-this-code")
+        executors.execute_checked([(0, task)], "not-this-code")
 
 
 # ------------------------------------------------------------------- where it runs, same bytes
@@ -530,7 +612,7 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     # each cell's degrees are its runs' (summary.csv names the key), the same as one cell's
     # own, and the two readings (step caps 250 and 1000) learn different degrees
     summary = pd.read_csv(out / "summary.csv", dtype={"run_key": str})
-    stored = pd.read_csv(out / "degrees.csv", dtype={"run_key": str})
+    stored = pd.read_csv(out / "degrees.csv.gz", dtype={"run_key": str})
     one = summary[(summary["approach"] == "IDL")].iloc[1]
     mine = cells[(cells["reading_id"] == one["reading_id"]) & (cells["approach"] == "IDL")]
     theirs = stored[stored["run_key"] == one["run_key"]]
@@ -538,9 +620,9 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     idl = cells[cells["approach"] == "IDL"].groupby("reading_id")["independent_degree"]
     assert len({tuple(g) for _, g in idl}) == 2
     before = {
-        name: (out / name).read_bytes() for name in ("runs.csv", "summary.csv", "degrees.csv")
+        name: (out / name).read_bytes() for name in ("runs.csv.gz", "summary.csv", "degrees.csv.gz")
     }
-    (out / "degrees.csv").unlink()  # as a store written before degrees were kept
+    (out / "degrees.csv.gz").unlink()  # as a store written before degrees were kept
     again = run_sweep(grid, out, progress=False)
     assert again.executed == first.executed * 2 // 3  # IDL's and CL's cells, not IL's
     for name, data in before.items():
@@ -658,7 +740,7 @@ def test_a_grid_reuses_the_cells_of_another_sweep_with_the_same_bytes(tmp_path):
         load_grid(write(tmp_path, reusing, "c.toml")), tmp_path / "c", progress=False
     )
     assert fresh.ran == 6 and result.ran == 2 and result.reused == 4  # only JSAL ran
-    for name in (*OUTPUTS, "degrees.csv"):
+    for name in (*OUTPUTS, "degrees.csv.gz"):
         assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes(), name
     # a folder that does not exist only saves nothing: its cells run here, the same bytes
     missing = both.replace("seed = 7\n", 'seed = 7\nreuse = ["a", "nowhere"]\n')

@@ -1,24 +1,24 @@
 """The committed sweeps (data/sweep/) are the runs the current code would make.
 
-Every run in a sweep's ``runs.csv`` is stored under a run key that hashes the code that
-determines its numbers (``run_keys.code_version``).  After a change to that code the stored runs
-no longer match any key of their grid, and the book would read numbers that the code no
-longer computes; this test fails until the stored runs are carried to the new version
-(``python -m coordlearn.experiment.carry``, when the change keeps their numbers) or the sweeps
-are run again (the README's commands; each resumes and reruns only what is stale)."""
+Every sweep's folder names the code that computed its runs (``code_version.csv``, a hash of
+the modules that determine the numbers: ``run_keys.code_version``), and every run in its
+``runs.csv.gz`` is stored under the run key of its cell.  After a change to that code the
+book would read numbers that the code no longer computes; this test fails until the stored
+runs are carried to the new version (``python -m coordlearn.experiment.carry``, when the
+change keeps their numbers) or the sweeps are run again (the README's commands)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 import pytest
 
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.run_keys import code_version, run_key, stored_code_version
+from coordlearn.experiment.run_store import LEGACY_FILES, RUNS_FILE, read_runs, read_summary
 
 SWEEPS = Path(__file__).resolve().parents[1] / "data" / "sweep"
-GRIDS = sorted(p for p in SWEEPS.glob("*.toml") if (SWEEPS / p.stem / "runs.csv").exists())
+GRIDS = sorted(p for p in SWEEPS.glob("*.toml") if (SWEEPS / p.stem / RUNS_FILE).exists())
 
 
 def test_the_committed_sweeps_are_found():
@@ -36,15 +36,24 @@ def test_a_committed_sweep_holds_only_current_runs(grid_file):
         for d in grid.domains
         for a in grid.approaches
     }
-    stored = set(pd.read_csv(SWEEPS / grid_file.stem / "runs.csv", dtype=str)["run_key"])
+    folder = SWEEPS / grid_file.stem
+    carry = (
+        f"python -m coordlearn.experiment.carry data/sweep/{grid_file.name} "
+        f"--out data/sweep/{grid_file.stem}"
+    )
+    assert stored_code_version(folder) == code_version(), (
+        f"{grid_file.stem} holds the runs of another code version; carry them ({carry}) or "
+        f"rerun: coordlearn sweep data/sweep/{grid_file.name} --out data/sweep/{grid_file.stem}"
+    )
+    assert not any((folder / name).exists() for name in LEGACY_FILES)
+    stored = set(read_runs(folder / RUNS_FILE)["run_key"])
     stale = stored - keys
     assert not stale, (
-        f"{len(stale)} of {len(stored)} stored cells of {grid_file.name} are not what the "
-        f"current code runs; carry them (python -m coordlearn.experiment.carry "
-        f"data/sweep/{grid_file.name} --out data/sweep/{grid_file.stem}) or rerun: "
-        f"coordlearn sweep data/sweep/{grid_file.name} --out data/sweep/{grid_file.stem} --jobs 2"
+        f"{len(stale)} of {len(stored)} stored cells of {grid_file.name} are not the "
+        f"grid's cells; rerun: coordlearn sweep data/sweep/{grid_file.name} "
+        f"--out data/sweep/{grid_file.stem} --jobs 2"
     )
-    if (SWEEPS / grid_file.stem / "summary.csv").exists():  # a finished sweep: every cell
+    if (folder / "summary.csv").exists():  # a finished sweep: every cell
         assert keys <= stored, f"{len(keys - stored)} cells of {grid_file.name} missing"
-        # and it names the version of its runs, the one a carry starts from
-        assert stored_code_version(SWEEPS / grid_file.stem) == code_version()
+        # and its summary names exactly these cells
+        assert set(read_summary(folder)["run_key"]) == keys

@@ -1,20 +1,25 @@
 """Carry a sweep's stored runs across a code change that leaves their numbers as they were.
 
-A run key (:func:`~coordlearn.experiment.run_keys.run_key`) holds the code version, a hash of
-every module that determines a run's numbers, so any edit of those modules makes every stored
-run stale, even one that adds a new open point whose default is the old behaviour (a new
-field, a new map change).  Running the whole study again costs hours; this module instead
-*proves* for a sample of cells that the new code gives the stored numbers, and then renames
-the stored runs to the new keys:
+A sweep's folder names the code of all its runs in ``code_version.csv`` (a hash of every
+module that determines a run's numbers, :func:`~coordlearn.experiment.run_keys.code_version`),
+so any edit of those modules makes the stored runs stale, even one that adds a new open point
+whose default is the old behaviour (a new field, a new map change), and ``coordlearn sweep``
+refuses the folder.  Running the whole study again costs hours; this module instead *proves*
+for a sample of cells that the new code gives the stored numbers, and then names the new
+version:
 
-1. every cell of the grid gets its key under the old version and under the current one; every
-   stored cell must be one of the grid's (under either version), or nothing is changed;
+1. every stored cell must be one of the grid's, or nothing is changed;
 2. ``check`` cells per approach, drawn at random (seeded) from the stored ones, run again
-   under the current code, and their rows of ``runs.csv`` (and of ``degrees.csv``, for IDL
-   and CL) must be the stored bytes, or nothing is changed;
-3. ``degrees.csv`` and then ``runs.csv`` are rewritten with the new keys, and
-   ``code_version.csv`` names the new version (each file atomically; a second call finishes
-   an interrupted one).
+   under the current code, and their rows of ``runs.csv.gz`` (and of ``degrees.csv.gz``, for
+   IDL and CL) must be the stored bytes, or nothing is changed;
+3. ``code_version.csv`` names the new version (one small file: the run keys do not hash the
+   code, so no stored row changes).
+
+A folder of the older layout (plain ``runs.csv`` and ``degrees.csv``, whose run keys hashed
+the code version too) is converted on the way: after the same checks its rows are written to
+``runs.csv.gz`` and ``degrees.csv.gz`` under today's keys, ``summary.csv``'s ``run_key``
+column follows, and the plain files are removed (each file atomically; a second call
+finishes an interrupted one).
 
 After it, ``coordlearn sweep GRID --out DIR`` finds every carried cell stored, runs only what
 is new and writes ``readings.csv`` and ``summary.csv`` as usual.
@@ -24,8 +29,8 @@ Usage::
     python -m coordlearn.experiment.carry data/sweep/screen-literal.toml \\
         --out data/sweep/screen-literal
 
-(the stored runs' version from the folder's ``code_version.csv``, which every complete sweep
-writes; ``--from VERSION`` names another).
+(the stored runs' version from the folder's ``code_version.csv``; ``--from VERSION`` names
+another).
 """
 
 from __future__ import annotations
@@ -49,16 +54,21 @@ from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
     SweepError,
     code_version,
+    legacy_run_key,
     run_key,
     stored_code_version,
     write_code_version,
 )
 from coordlearn.experiment.run_store import (
     DEGREE_COLUMNS,
+    DEGREES_FILE,
+    LEGACY_FILES,
+    RUNS_FILE,
     degree_rows,
     has_degrees,
     read_degrees,
     read_runs,
+    read_summary,
     run_rows,
 )
 
@@ -74,28 +84,34 @@ class CarryError(ValueError):
 
 @dataclass(frozen=True)
 class CarryResult:
-    """What :func:`carry` did: cells renamed, cells already under the new keys, the cells
-    run again (as ``reading id, domain, approach``) and the files rewritten."""
+    """What :func:`carry` did: the stored runs' version, the cells carried, the cells already
+    at the current version, the cells run again (as ``reading id, domain, approach``), the
+    files written, and whether the folder was converted from the older layout."""
 
     old: str
     carried: int
     already: int
     checked: tuple[str, ...]
     paths: tuple[Path, ...]
+    converted: bool = False
 
 
-def key_map(grid: Grid, old: str) -> dict[str, tuple[str, int, str, str]]:
-    """Every cell's key under code version ``old`` -> (its key now, and the first reading
-    index, domain and approach of that cell in the grid)."""
+def key_map(grid: Grid, old: str | None = None) -> dict[str, tuple[str, int, str, str]]:
+    """Every cell's stored key -> (its key now, and the first reading index, domain and
+    approach of that cell in the grid); the stored key is today's, or with ``old`` the key
+    of the older layout under that code version."""
     readings = grid.readings()
     params = grid.params
     out: dict[str, tuple[str, int, str, str]] = {}
     for ri, reading in enumerate(readings):
         for d in grid.domains:
             for a in grid.approaches:
-                before = run_key(reading, d, a, params, grid.seed, code=old)
+                now = run_key(reading, d, a, params, grid.seed)
+                before = (
+                    now if old is None else legacy_run_key(reading, d, a, params, grid.seed, old)
+                )
                 if before not in out:
-                    out[before] = (run_key(reading, d, a, params, grid.seed), ri, d, a)
+                    out[before] = (now, ri, d, a)
     return out
 
 
@@ -118,18 +134,20 @@ def _same_text(
 def carry(
     grid: Grid, out: str | Path, old: str | None = None, check: int = CHECK_CELLS
 ) -> CarryResult:
-    """Rename the runs stored in ``out`` from code version ``old`` (by default the one its
+    """Carry the runs stored in ``out`` from code version ``old`` (by default the one its
     ``code_version.csv`` names) to the current one, after running ``check`` cells per
-    approach again (see the module's docstring).
+    approach again (see the module's docstring); a folder of the older layout is converted.
 
     Raises:
         CarryError: a stored cell that is not the grid's, a re-run cell whose numbers
             differ, or a folder without runs; nothing is changed then.
     """
     folder = Path(out)
-    runs_path, degrees_path = folder / "runs.csv", folder / "degrees.csv"
+    legacy = (folder / LEGACY_FILES[0]).is_file()
+    runs_path = folder / (LEGACY_FILES[0] if legacy else RUNS_FILE)
+    degrees_path = folder / (LEGACY_FILES[1] if legacy else DEGREES_FILE)
     if not runs_path.is_file():
-        raise CarryError(f"{folder}: no runs.csv to carry")
+        raise CarryError(f"{folder}: no {RUNS_FILE} (or {LEGACY_FILES[0]}) to carry")
     if old is None:
         old = stored_code_version(folder)
         if old is None:
@@ -139,55 +157,64 @@ def carry(
     if not re.fullmatch(r"[0-9a-f]{16}", old):
         raise CarryError(f"--from must be a code version of 16 hex digits, got {old!r}")
     now = code_version()
-    if old == now:  # the runs are the current code's already: nothing to rename or check
-        stored_keys = read_runs(runs_path)["run_key"].nunique()
-        return CarryResult(old, 0, int(stored_keys), (), ())
-    mapping = key_map(grid, old)
-    new_keys = {v[0]: v for v in mapping.values()}
     runs = read_runs(runs_path)
     stored = list(dict.fromkeys(runs["run_key"]))
-    strangers = [k for k in stored if k not in mapping and k not in new_keys]
+    if old == now and not legacy:  # the runs are the current code's already: nothing to do
+        return CarryResult(old, 0, len(stored), (), ())
+    mapping = key_map(grid, old if legacy else None)
+    strangers = [k for k in stored if k not in mapping]
     if strangers:
         raise CarryError(
             f"{runs_path}: {len(strangers)} stored cell(s) (e.g. {strangers[0]}) are not this "
-            f"grid's under code version {old} or {now}; nothing changed"
+            f"grid's under code version {old}; nothing changed"
         )
     degrees = read_degrees(degrees_path) if degrees_path.exists() else None
-    rename = {k: mapping[k][0] for k in stored if k in mapping}
-    checked = _check(grid, runs, degrees, rename, mapping, check)
+    checked = [] if old == now else _check(grid, runs, degrees, mapping, check)
     paths: list[Path] = []
-    if rename and degrees is not None:
-        degrees = degrees.assign(run_key=degrees["run_key"].replace(rename))
-        write_csv_atomic(degrees, degrees_path)
-        paths.append(degrees_path)
-    if rename:
-        write_csv_atomic(runs.assign(run_key=runs["run_key"].replace(rename)), runs_path)
-        paths.append(runs_path)
+    if legacy:  # the rows under today's keys, compressed; then the plain files go
+        rename = {k: mapping[k][0] for k in stored}
+        if degrees is not None:
+            write_csv_atomic(
+                degrees.assign(run_key=degrees["run_key"].replace(rename)), folder / DEGREES_FILE
+            )
+            paths.append(folder / DEGREES_FILE)
+        write_csv_atomic(runs.assign(run_key=runs["run_key"].replace(rename)), folder / RUNS_FILE)
+        paths.append(folder / RUNS_FILE)
+        if (folder / "summary.csv").exists():
+            summary = read_summary(folder)
+            if "run_key" in summary.columns:
+                summary["run_key"] = summary["run_key"].replace(rename)
+                write_csv_atomic(summary, folder / "summary.csv")
+                paths.append(folder / "summary.csv")
+        # the plain files go before the version changes: a call interrupted in between finds
+        # the new layout under the old version, and carries it as usual
+        for name in LEGACY_FILES:
+            (folder / name).unlink(missing_ok=True)
     write_code_version(folder, now)  # the version of every stored run now
     paths.append(folder / CODE_VERSION_FILE)
-    return CarryResult(old, len(rename), len(stored) - len(rename), tuple(checked), tuple(paths))
+    return CarryResult(old, len(stored), 0, tuple(checked), tuple(paths), legacy)
 
 
 def _check(
     grid: Grid,
     runs: pd.DataFrame,
     degrees: pd.DataFrame | None,
-    rename: dict[str, str],
     mapping: dict[str, tuple[str, int, str, str]],
     check: int,
 ) -> list[str]:
-    """Run ``check`` of the renamed cells per approach again; CarryError if one differs."""
+    """Run ``check`` of the stored cells per approach again; CarryError if one differs."""
     readings = grid.readings()
     rng = np.random.default_rng(CHECK_SEED)
+    stored = set(runs["run_key"])
     out = []
     for approach in grid.approaches:
-        mine = sorted(k for k in rename if mapping[k][3] == approach)
+        mine = sorted(k for k in stored if mapping[k][3] == approach)
         if not mine:
             continue
         picked = rng.choice(len(mine), size=min(check, len(mine)), replace=False)
-        for old in (mine[int(i)] for i in sorted(picked)):
-            new, ri, d, a = mapping[old]
-            rows = runs[runs["run_key"] == old]
+        for key in (mine[int(i)] for i in sorted(picked)):
+            new, ri, d, a = mapping[key]
+            rows = runs[runs["run_key"] == key]
             rid = str(rows["reading_id"].iloc[0])
             tasks = make_tasks([d], [a], readings[ri], grid.params, grid.seed, 0, grid.episodes)
             results: list[RunSummary] = [execute(t) for t in tasks]
@@ -199,8 +226,7 @@ def _check(
                     "they cannot be carried (run the sweep again); nothing changed"
                 )
             if has_degrees(a) and degrees is not None:
-                # (under the new key if an interrupted call renamed the degrees already)
-                theirs = degrees[degrees["run_key"].isin([old, new])].assign(run_key=new)
+                theirs = degrees[degrees["run_key"] == key].assign(run_key=new)
                 if not _same_text(degree_rows(new, results), theirs, DEGREE_COLUMNS, read_degrees):
                     raise CarryError(
                         f"{label}: the current code gives other independent degrees than "
@@ -251,8 +277,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"checked {label}: the stored numbers", file=sys.stderr)
     for path in result.paths:
         print(f"wrote {path}", file=sys.stderr)
+    layout = " and converted to runs.csv.gz" if result.converted else ""
     print(
-        f"{result.carried} cell(s) carried from {result.old} to {code_version()}, "
+        f"{result.carried} cell(s) carried from {result.old} to {code_version()}{layout}, "
         f"{result.already} already there; {len(result.checked)} run again and identical"
     )
     return 0

@@ -13,46 +13,60 @@ from coordlearn.experiment.protocol import RunSummary, Task, execute
 from coordlearn.experiment.run_keys import SweepError, code_version
 from coordlearn.learners import get_spec
 
+#: The most runs of one cell that go to a worker in one call: a screen's cells are short
+#: (tens of milliseconds a run), and one call per run would spend a good part of the time
+#: sending tasks and results between processes; more would leave workers idle at the end.
+BATCH_RUNS = 5
 
-def execute_checked(index: int, task: Task, version: str) -> tuple[int, RunSummary]:
-    """Run one task in a worker process; refuse if the worker loaded other code than the
-    process that computed the run keys (a file edited meanwhile, a cluster node with another
-    checkout), whose numbers would be stored under the wrong key."""
+
+def execute_checked(unit: Sequence[tuple[int, Task]], version: str) -> list[tuple[int, RunSummary]]:
+    """Run a unit of tasks (the runs of one cell) in a worker process; refuse if the worker
+    loaded other code than the process that computed the run keys (a file edited meanwhile,
+    a cluster node with another checkout), whose numbers would be stored under the wrong
+    key."""
     mine = code_version()
     if mine != version:
         raise SweepError(
             f"a worker runs code version {mine}, the sweep {version}: the package's sources "
             "changed during the sweep or differ between machines; run the sweep again"
         )
-    return index, execute(task)
+    return [(index, execute(task)) for index, task in unit]
 
 
 def _cost_hint(task: Task) -> float:
     return get_spec(task.approach).cost(load_domain(task.domain).n_cells)
 
 
-def results(tasks: Sequence[Task], jobs: int, dask: str | None) -> Iterator[tuple[int, RunSummary]]:
+def results(
+    tasks: Sequence[Task], units: Sequence[Sequence[int]], jobs: int, dask: str | None
+) -> Iterator[tuple[int, RunSummary]]:
     """(task index, result) as the runs finish, in this process, on ``jobs`` processes or on
-    Dask; the numbers are the same wherever a run runs (they depend on its seed only)."""
-    # The longest runs first (JSAL on the large maps), so that no worker ends alone.
-    order = sorted(range(len(tasks)), key=lambda i: -_cost_hint(tasks[i]))
+    Dask, each of the ``units`` (lists of task indices) in one call of a worker; the numbers
+    are the same wherever a run runs (they depend on its seed only)."""
+    # The longest units first (JSAL on the large maps), so that no worker ends alone.
+    work = [[(i, tasks[i]) for i in unit] for unit in units]
+    work.sort(key=lambda unit: -sum(_cost_hint(t) for _, t in unit))
     if dask is not None:
-        yield from _dask_results(tasks, order, jobs, dask)
-    elif jobs == 1 or len(tasks) <= 1:
-        for i, t in enumerate(tasks):
-            yield i, execute(t)
+        yield from _dask_results(work, jobs, dask)
+    elif jobs == 1 or len(work) <= 1:
+        for unit in units:
+            for i in unit:
+                yield i, execute(tasks[i])
     else:
         import joblib  # type: ignore[import-untyped]
 
         # loky keeps its worker processes between calls, so each compiles (or loads from
         # Numba's cache) the loops once; results come back as they finish
-        parallel = joblib.Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered")
+        parallel = joblib.Parallel(
+            n_jobs=min(jobs, len(work)), backend="loky", return_as="generator_unordered"
+        )
         version = code_version()
-        yield from parallel(joblib.delayed(execute_checked)(i, tasks[i], version) for i in order)
+        for done in parallel(joblib.delayed(execute_checked)(unit, version) for unit in work):
+            yield from done
 
 
 def _dask_results(
-    tasks: Sequence[Task], order: Sequence[int], jobs: int, address: str
+    work: Sequence[Sequence[tuple[int, Task]]], jobs: int, address: str
 ) -> Iterator[tuple[int, RunSummary]]:
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -74,11 +88,11 @@ def _dask_results(
     try:
         version = code_version()
         futures = [
-            client.submit(execute_checked, i, tasks[i], version, pure=False, priority=-rank)
-            for rank, i in enumerate(order)
+            client.submit(execute_checked, unit, version, pure=False, priority=-rank)
+            for rank, unit in enumerate(work)
         ]
         for fut in as_completed(futures):
-            yield fut.result()
+            yield from fut.result()
     finally:
         client.close()
         if cluster is not None:
@@ -94,4 +108,4 @@ def check_dask(dask: str | None) -> None:
         )
 
 
-__all__ = ["check_dask", "execute_checked", "results"]
+__all__ = ["BATCH_RUNS", "check_dask", "execute_checked", "results"]

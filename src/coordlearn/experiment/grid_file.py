@@ -51,6 +51,7 @@ GRID_KEYS = (
     "sample_seed",
     "window",
     "factors",
+    "fixed",
     "readings",
     "reuse",
 )
@@ -104,6 +105,8 @@ class Grid:
         listed: ``list`` mode's readings, each as (factor index, value index) pairs.
         reuse: other sweeps' output folders whose stored runs this sweep may take instead
             of running them (the same run key: the same code, cell, protocol and seed).
+        fixed: departures from the named base that every reading of the grid takes (the
+            ``[fixed]`` table: one value per key), so that any reading can be a base.
     """
 
     path: Path
@@ -120,6 +123,16 @@ class Grid:
     factors: tuple[Factor, ...] = ()
     listed: tuple[tuple[tuple[int, int], ...], ...] = ()
     reuse: tuple[Path, ...] = ()
+    fixed: tuple[tuple[Factor, Any], ...] = ()
+
+    @functools.cached_property
+    def base_reading(self) -> Reading:
+        """The reading the factors change: the named base with the ``[fixed]`` values."""
+        named = get_reading(self.base)
+        if not self.fixed:
+            return named
+        labels = ",".join(f.label(v) for f, v in self.fixed)
+        return _set(named, list(self.fixed), f"{named.name}+{labels}")
 
     @property
     def params(self) -> Parameters:
@@ -154,7 +167,7 @@ class Grid:
             combos: list[tuple[int, ...]] = [tuple(int(i) for i in row) for row in design]
         else:
             combos = list(itertools.product(*(range(n) for n in levels)))
-        base = get_reading(self.base)
+        base = self.base_reading
         try:
             out = tuple(self._apply(base, combo) for combo in combos)
         except ValueError as exc:  # a combination that the fields reject together
@@ -162,12 +175,12 @@ class Grid:
         return out
 
     def _one_at_a_time(self) -> tuple[Reading, ...]:
-        base = get_reading(self.base)
+        base = self.base_reading
         out, seen = [base], {reading_id(base)}
         for factor in self.factors:
             for value in factor.values:
                 try:
-                    reading = self._set(base, [(factor, value)])
+                    reading = _set(base, [(factor, value)])
                 except ValueError as exc:
                     raise SweepError(f"{self.path}: factors.{factor.key}: {exc}") from None
                 if reading_id(reading) not in seen:  # the base's own value adds nothing
@@ -176,13 +189,13 @@ class Grid:
         return tuple(out)
 
     def _listed(self) -> tuple[Reading, ...]:
-        base = get_reading(self.base)
+        base = self.base_reading
         out: list[Reading] = []
         seen: dict[str, int] = {}
         for k, entry in enumerate(self.listed, start=1):
             pairs = [(self.factors[f], self.factors[f].values[v]) for f, v in entry]
             try:
-                reading = self._set(base, pairs)
+                reading = _set(base, pairs)
             except ValueError as exc:
                 raise SweepError(f"{self.path}: readings[{k}]: {exc}") from None
             twin = seen.setdefault(reading_id(reading), k)
@@ -193,26 +206,29 @@ class Grid:
             out.append(reading)
         return tuple(out)
 
-    def _set(self, base: Reading, pairs: list[tuple[Factor, Any]]) -> Reading:
-        values: dict[str, Any] = {}
-        cells = dict(base.robot_cells)
-        blocked = dict(base.blocked_cells)
-        for factor, value in pairs:
-            if factor.map_field == "robot_cells":
-                dom = load_domain(factor.cells_of or "")
-                if value == tuple(tuple(int(x) for x in dom.coords[s]) for s in dom.starts):
-                    cells.pop(dom.name, None)  # the map file's own cells: no departure
-                else:
-                    cells[dom.name] = value
-            elif factor.map_field == "blocked_cells":
-                blocked[factor.cells_of or ""] = value  # () blocks none: the map's own
-            else:
-                values[factor.name] = value
-        name = ",".join(f.label(v) for f, v in pairs) or base.name
-        return base.replace(name=name, robot_cells=cells, blocked_cells=blocked, **values)
-
     def _apply(self, base: Reading, combo: tuple[int, ...]) -> Reading:
-        return self._set(base, [(f, f.values[i]) for f, i in zip(self.factors, combo)])
+        return _set(base, [(f, f.values[i]) for f, i in zip(self.factors, combo)])
+
+
+def _set(base: Reading, pairs: list[tuple[Factor, Any]], name: str | None = None) -> Reading:
+    """``base`` with the factors' values of ``pairs`` (named by them, or ``name``)."""
+    values: dict[str, Any] = {}
+    cells = dict(base.robot_cells)
+    blocked = dict(base.blocked_cells)
+    for factor, value in pairs:
+        if factor.map_field == "robot_cells":
+            dom = load_domain(factor.cells_of or "")
+            if value == tuple(tuple(int(x) for x in dom.coords[s]) for s in dom.starts):
+                cells.pop(dom.name, None)  # the map file's own cells: no departure
+            else:
+                cells[dom.name] = value
+        elif factor.map_field == "blocked_cells":
+            blocked[factor.cells_of or ""] = value  # () blocks none: the map's own
+        else:
+            values[factor.name] = value
+    if name is None:
+        name = ",".join(f.label(v) for f, v in pairs) or base.name
+    return base.replace(name=name, robot_cells=cells, blocked_cells=blocked, **values)
 
 
 def load_grid(path: str | Path) -> Grid:
@@ -274,14 +290,20 @@ class _GridReader:
                 if key in self.raw:
                     raise self.fail(key, 'only with mode = "sample"')
         listed: tuple[tuple[tuple[int, int], ...], ...] = ()
+        fixed = self.fixed(get_reading(base), domains)
+        start = Grid(self.path, domains, approaches, 2, 2, 1, base=base, fixed=fixed).base_reading
         if mode == "list":
             if "factors" in self.raw:
                 raise self.fail("factors", 'not with mode = "list" (list the readings instead)')
-            factors, listed = self.listed(get_reading(base), domains)
+            factors, listed = self.listed(start, domains)
         else:
             if "readings" in self.raw:
                 raise self.fail("readings", 'only with mode = "list"')
-            factors = self.factors(get_reading(base), domains)
+            factors = self.factors(start, domains)
+        for factor in factors:
+            twin = next((f for f, _ in fixed if f.name == factor.name), None)
+            if twin is not None:
+                raise self.fail(f"fixed.{twin.key}", "also varies; set it in one place only")
         grid = Grid(
             path=self.path,
             domains=domains,
@@ -297,6 +319,7 @@ class _GridReader:
             factors=factors,
             listed=listed,
             reuse=self.reuse(),
+            fixed=fixed,
         )
         if size is not None and size > grid.combinations:
             raise self.fail(
@@ -358,6 +381,18 @@ class _GridReader:
                 raise self.fail("factors", "must be a table: [factors] with open point = [values]")
         prefix = where
         out: list[Factor] = []
+        # the cells that some reading of this grid blocks are never robot cells ("pairs")
+        never: dict[str, set[tuple[int, int]]] = {
+            d: set(cells) for d, cells in base.blocked_cells.items()
+        }
+        for key, values in _flatten(table):
+            group, _, rest = key.partition(".")
+            if group == "blocked_cells" and isinstance(values, list):
+                for v in values:
+                    cells = [_cell(c) for c in v] if isinstance(v, list) else []
+                    never.setdefault(rest.strip().upper(), set()).update(
+                        c for c in cells if c is not None
+                    )
         for key, values in _flatten(table):
             where = f"{prefix}.{key}"
             group, _, rest = key.partition(".")
@@ -366,7 +401,8 @@ class _GridReader:
                     where, f"name the domain: {key}.<DOMAIN>, e.g. {key}.{_MAP_EXAMPLE[key]}"
                 )
             if group == "robot_cells":
-                factor = self.cells_factor(where, key, rest, values, domains)
+                blocked = never.get(rest.strip().upper(), set())
+                factor = self.cells_factor(where, key, rest, values, domains, blocked)
             elif group == "blocked_cells":
                 factor = self.blocked_factor(where, key, rest, values, domains, base)
             else:
@@ -376,6 +412,21 @@ class _GridReader:
                 raise self.fail(where, f"the same open point as {prefix}.{twin.key}")
             out.append(factor)
         return tuple(out)
+
+    def fixed(self, base: Reading, domains: tuple[str, ...]) -> tuple[tuple[Factor, Any], ...]:
+        """``[fixed]``: departures from the named base that every reading takes, with the
+        keys of ``[factors]`` and one value each (checked as a factor of one value)."""
+        table = self.raw.get("fixed", {})
+        if not isinstance(table, dict):
+            raise self.fail("fixed", "must be a table: [fixed] with open point = value")
+        one = {key: [value] for key, value in _flatten(table)}
+        factors = self.factors(base, domains, table=one, where="fixed")
+        pairs = tuple((f, f.values[0]) for f in factors)
+        try:
+            _set(base, list(pairs))
+        except ValueError as exc:  # values that the fields reject together
+            raise self.fail("fixed", str(exc)) from None
+        return pairs
 
     def reuse(self) -> tuple[Path, ...]:
         """``reuse``: folders (relative to the grid file's) of other sweeps to take runs from.
@@ -450,14 +501,26 @@ class _GridReader:
         return Factor(key, name, tuple(out))
 
     def cells_factor(
-        self, where: str, key: str, domain: str, values: Any, domains: tuple[str, ...]
+        self,
+        where: str,
+        key: str,
+        domain: str,
+        values: Any,
+        domains: tuple[str, ...],
+        blocked: set[tuple[int, int]],
     ) -> Factor:
         name = self.domain_name(where, domain)
         if name not in domains:
             raise self.fail(where, f"{name} is not among the grid's domains")
-        if not isinstance(values, list) or not values:
-            raise self.fail(where, "must be a non-empty list of [[row, col], [row, col]] pairs")
         dom = load_domain(name)
+        if values == "pairs":  # every unordered pair of cells that no reading blocks
+            cells = [(int(r), int(c)) for r, c in dom.coords]
+            free = [c for c in cells if c not in blocked]
+            return Factor(key, f"robot_cells.{name}", tuple(itertools.combinations(free, 2)))
+        if not isinstance(values, list) or not values:
+            raise self.fail(
+                where, 'must be a non-empty list of [[row, col], [row, col]] pairs (or "pairs")'
+            )
         out = []
         for v in values:
             pair = _cell_pair(v)
@@ -468,6 +531,8 @@ class _GridReader:
                     dom.cell(*cell)
                 except ValueError as exc:
                     raise self.fail(where, str(exc)) from None
+                if cell in blocked:
+                    raise self.fail(where, f"{list(cell)} is a cell that a reading blocks")
             if pair[0] == pair[1]:
                 raise self.fail(where, f"{v!r} puts both robots on the same cell")
             out.append(pair)

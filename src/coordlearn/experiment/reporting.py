@@ -14,6 +14,7 @@ Files (one row per observation, the paper's column names where it has them):
 
 from __future__ import annotations
 
+import gzip
 import os
 import tempfile
 from pathlib import Path
@@ -57,13 +58,21 @@ def csv_text(frame: pd.DataFrame) -> str:
 
 def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> None:
     """Write to a temporary file beside ``path`` and rename it into place, so that an
-    interrupted run never leaves a half-written result file."""
+    interrupted run never leaves a half-written result file.
+
+    A path ending in ``.gz`` is written gzip-compressed with a fixed header (no file name,
+    time 0), so that the same rows always give the same bytes."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.fchmod(fd, _umask_mode())  # mkstemp makes 0600; a result file is as the umask says
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(csv_text(frame))
+        data = csv_text(frame).encode("utf-8")
+        with os.fdopen(fd, "wb") as fh:
+            if path.suffix == ".gz":
+                with gzip.GzipFile(filename="", mode="wb", fileobj=fh, mtime=0) as gz:
+                    gz.write(data)
+            else:
+                fh.write(data)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

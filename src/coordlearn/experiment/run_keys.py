@@ -13,6 +13,7 @@ import functools
 import hashlib
 import json
 import os
+import re
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -102,8 +103,9 @@ def _source_digest() -> str:
     return digest.hexdigest()[:16]
 
 
-#: The file of a complete sweep's folder that names the code version of its runs (the one
-#: from which :mod:`coordlearn.experiment.carry` carries them after a code change).
+#: The file of a sweep's folder that names the code version of every run it stores (written
+#: with the runs; the version from which :mod:`coordlearn.experiment.carry` carries them
+#: after a code change).
 CODE_VERSION_FILE = "code_version.csv"
 
 
@@ -120,9 +122,12 @@ def stored_code_version(folder: Path) -> str | None:
         return None
     try:
         frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-        return str(frame["code_version"].iloc[0])
+        version = str(frame["code_version"].iloc[0])
     except (KeyError, IndexError, ValueError, pd.errors.EmptyDataError):
         raise SweepError(f"{path}: not a sweep's code version file") from None
+    if len(frame) != 1 or not re.fullmatch(r"[0-9a-f]{16}", version):
+        raise SweepError(f"{path}: not a sweep's code version file (one 16-hex-digit version)")
+    return version
 
 
 def _domain_digest(domain: Domain) -> str:
@@ -137,30 +142,40 @@ def _domain_digest(domain: Domain) -> str:
     return digest.hexdigest()[:16]
 
 
-def run_key(
-    reading: Reading,
-    domain: str,
-    approach: str,
-    params: Parameters,
-    seed: int,
-    code: str | None = None,
-) -> str:
-    """The key of the runs of one cell: a hash of what determines their numbers.
+def run_key(reading: Reading, domain: str, approach: str, params: Parameters, seed: int) -> str:
+    """The key of the runs of one cell: a hash of what determines their numbers besides the
+    code.
 
-    That is the code (:func:`code_version`, or ``code``: another version's keys, for
-    :mod:`coordlearn.experiment.carry`), the approach, the domain as ``reading`` uses it
-    (its map and robot cells), the master seed, the protocol (``params``: runs, episodes,
-    window, ...), every dynamics field except ``step_metric`` (both Step metrics are stored),
-    and the options of the one option group the approach reads (none for IL and JSAL).
+    That is the approach, the domain as ``reading`` uses it (its map and robot cells), the
+    master seed, the protocol (``params``: runs, episodes, window, ...), every dynamics field
+    except ``step_metric`` (both Step metrics are stored), and the options of the one option
+    group the approach reads (none for IL and JSAL).  The code is not part of the key: a
+    folder's ``code_version.csv`` names the code of all its runs (:func:`code_version`), so
+    that a change of the code that keeps the numbers (:mod:`coordlearn.experiment.carry`)
+    rewrites one small file instead of every stored row.
     """
+    return _digest(_cell_blob(reading, domain, approach, params, seed))
+
+
+def legacy_run_key(
+    reading: Reading, domain: str, approach: str, params: Parameters, seed: int, code: str
+) -> str:
+    """A cell's key in the older layout of a sweep's folder (``runs.csv``, before
+    ``runs.csv.gz``), which also hashed the code version ``code``: what
+    :mod:`coordlearn.experiment.carry` converts such a folder from."""
+    return _digest({"code": code, **_cell_blob(reading, domain, approach, params, seed)})
+
+
+def _cell_blob(
+    reading: Reading, domain: str, approach: str, params: Parameters, seed: int
+) -> dict[str, Any]:
     spec = get_spec(approach)
     # only what departs from the defaults, so that a new open point (defaulting to the old
     # behaviour) keeps every stored run
     dynamics = _departures(asdict(reading.dynamics), asdict(DynamicsConfig()))
     dynamics.pop("step_metric", None)
     dom = reading.domain(domain)
-    blob = {
-        "code": code_version() if code is None else code,
+    return {
         "approach": spec.name,
         "domain": dom.name,
         "map": _domain_digest(dom),
@@ -177,6 +192,9 @@ def run_key(
             _departures(asdict(reading.options(spec.options)), asdict(spec.default_options)),
         ],
     }
+
+
+def _digest(blob: dict[str, Any]) -> str:
     text = json.dumps(blob, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -187,6 +205,7 @@ __all__ = [
     "NUMBER_MODULES",
     "SweepError",
     "code_version",
+    "legacy_run_key",
     "reading_id",
     "run_key",
     "stored_code_version",

@@ -1,12 +1,17 @@
-"""The run store of a sweep's folder: ``runs.csv`` (one row per run, by run key) and
-``degrees.csv`` (IDL's and CL's independent degrees per cell), read, checked and written.
+"""The run store of a sweep's folder: ``runs.csv.gz`` (one row per run, by run key),
+``degrees.csv.gz`` (IDL's and CL's independent degrees per cell) and ``code_version.csv``
+(the code of every stored run), read, checked and written.
 
-Rows are kept in the grid's order and every file is written atomically, so a folder is
-the same bytes whether its sweep ran in one go or was resumed.
+Rows are kept in the grid's order and every file is written atomically (gzip with a fixed
+header: the same rows give the same bytes), so a folder is the same bytes whether its sweep
+ran in one go or was resumed.  A folder whose runs another code version computed is refused
+until :mod:`coordlearn.experiment.carry` has checked and carried them; so is a folder of the
+older layout (plain ``runs.csv`` whose keys hashed the code), which ``carry`` converts.
 """
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +21,13 @@ import pandas as pd
 
 from coordlearn.experiment.protocol import RunSummary
 from coordlearn.experiment.reporting import run_row, write_csv_atomic
-from coordlearn.experiment.run_keys import SweepError
+from coordlearn.experiment.run_keys import (
+    CODE_VERSION_FILE,
+    SweepError,
+    code_version,
+    stored_code_version,
+    write_code_version,
+)
 from coordlearn.learners import get_spec
 
 #: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
@@ -40,14 +51,59 @@ RUN_COLUMNS = (
 _TEXT_COLUMNS = ("run_key", "reading_id", "domain", "approach")
 _INT_COLUMNS = ("run", "seed")
 
+#: The files of a sweep's run store (compressed: a large screen stores 100,000 runs).
+RUNS_FILE = "runs.csv.gz"
+DEGREES_FILE = "degrees.csv.gz"
+#: The plain files of the older layout, whose run keys hashed the code version too.
+LEGACY_FILES = ("runs.csv", "degrees.csv")
+
+
+def check_store(folder: Path, grid: str = "GRID") -> bool:
+    """Whether ``folder`` holds stored runs that the current code may use (True) or none
+    (False); SweepError when it holds runs of another code version or of the older layout,
+    naming the command that carries them."""
+    carry = f"python -m coordlearn.experiment.carry {grid} --out {folder}"
+    legacy = [name for name in LEGACY_FILES if (folder / name).exists()]
+    if legacy:
+        raise SweepError(
+            f"{folder} stores its runs in the older layout ({legacy[0]}); convert them first: "
+            f"{carry}"
+        )
+    if not (folder / RUNS_FILE).exists():
+        return False
+    version = stored_code_version(folder)
+    if version is None:
+        raise SweepError(
+            f"{folder / RUNS_FILE}: no {CODE_VERSION_FILE} beside it names the code of its "
+            "runs; choose another --out folder"
+        )
+    if version != code_version():
+        raise SweepError(
+            f"{folder}: its runs were computed by code version {version}, the package is "
+            f"{code_version()}; carry them first ({carry}) or choose another --out folder"
+        )
+    return True
+
+
+def current_store(folder: Path) -> bool:
+    """Whether ``folder`` holds runs of the current code (a folder to reuse cells from)."""
+    try:
+        return check_store(folder)
+    except SweepError:
+        return False
+
 
 class RunStore:
-    """``runs.csv``: the stored runs, what is complete, and atomic rewrites in grid order."""
+    """``runs.csv.gz``: the stored runs, what is complete, and atomic rewrites in grid order.
 
-    def __init__(self, path: Path, order: Sequence[str], runs: int) -> None:
-        self.path = path
+    The folder's ``code_version.csv`` is written before the first runs, so that every
+    stored run is named by the code that computed it."""
+
+    def __init__(self, folder: Path, order: Sequence[str], runs: int) -> None:
+        self.folder = folder
+        self.path = folder / RUNS_FILE
         self.rank = {key: i for i, key in enumerate(order)}
-        self.frame = read_runs(path)
+        self.frame = read_runs(self.path)
         # A key whose rows do not make a whole cell (a hand-edited file) is run again.
         counts = self.frame.groupby("run_key", sort=False)["run"].nunique()
         mine = [k for k in counts.index if k in self.rank]
@@ -81,6 +137,8 @@ class RunStore:
         frame = frame.assign(_rank=rank).sort_values(["_rank", "run"], kind="mergesort")
         self.frame = frame.drop(columns="_rank").reset_index(drop=True)
         self.new = []
+        if stored_code_version(self.folder) is None:
+            write_code_version(self.folder)
         write_csv_atomic(self.frame, self.path)
         self.dirty = False
 
@@ -98,15 +156,16 @@ def read_degrees(path: Path) -> pd.DataFrame:
 
 
 class DegreeStore:
-    """``degrees.csv``: the independent degrees of the stored cells, in the runs' order."""
+    """``degrees.csv.gz``: the independent degrees of the stored cells, in the runs' order."""
 
-    def __init__(self, path: Path, order: Sequence[str]) -> None:
-        self.path = path
+    def __init__(self, folder: Path, order: Sequence[str]) -> None:
+        self.folder = folder
+        self.path = folder / DEGREES_FILE
         self.rank = {key: i for i, key in enumerate(order)}
-        if path.exists():
-            self.frame = read_degrees(path)
+        if self.path.exists():
+            self.frame = read_degrees(self.path)
             if tuple(self.frame.columns) != DEGREE_COLUMNS:
-                raise SweepError(f"{path}: not a sweep's degrees file; choose another --out")
+                raise SweepError(f"{self.path}: not a sweep's degrees file; choose another --out")
         else:
             self.frame = pd.DataFrame(
                 {c: pd.Series(dtype=str if c == "run_key" else float) for c in DEGREE_COLUMNS}
@@ -132,6 +191,8 @@ class DegreeStore:
         frame = frame.assign(_rank=rank).sort_values(["_rank", "robot", "cell"], kind="mergesort")
         self.frame = frame.drop(columns="_rank").reset_index(drop=True)
         self.new = []
+        if stored_code_version(self.folder) is None:
+            write_code_version(self.folder)
         write_csv_atomic(self.frame, self.path)
 
 
@@ -161,14 +222,14 @@ def adopt(
     """Take from another sweep's folder the whole cells that this sweep needs and lacks (with
     their degrees, for IDL and CL), as if they had run here: the rows name this grid's first
     reading of the cell, so the files are the same bytes as without reuse."""
-    if not (other / "runs.csv").exists():
+    if not current_store(other):  # no runs, or another code's: nothing to take
         return
-    theirs = read_runs(other / "runs.csv")
+    theirs = read_runs(other / RUNS_FILE)
     wanted = theirs["run_key"].isin([k for k in first if k not in store.complete])
     theirs = theirs[wanted]
     their_degrees = pd.DataFrame(columns=list(DEGREE_COLUMNS))
-    if (other / "degrees.csv").exists():
-        their_degrees = read_degrees(other / "degrees.csv")
+    if (other / DEGREES_FILE).exists():
+        their_degrees = read_degrees(other / DEGREES_FILE)
     with_degrees = set(their_degrees["run_key"])
     for key, rows in theirs.groupby("run_key", sort=False):
         key = str(key)
@@ -190,24 +251,27 @@ def has_degrees(approach: str) -> bool:
 
 
 def read_runs(path: Path) -> pd.DataFrame:
+    """The stored runs of ``path`` (plain or gzip CSV by its name), every column of
+    :data:`RUN_COLUMNS` in its type; an empty frame if there is no such file."""
     if not path.exists():
         return pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in RUN_COLUMNS})
     try:
         head = pd.read_csv(path, nrows=0)
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        if tuple(head.columns) == RUN_COLUMNS:
+            # the keys as text (a key of digits only is not a number) and every measure as
+            # a float, so that the summary of a file does not depend on which rows it holds
+            return pd.read_csv(
+                path,
+                dtype={c: _dtype(c) for c in RUN_COLUMNS},
+                keep_default_na=False,
+                na_values=[""],
+            )
+    except (ValueError, OSError, EOFError, zlib.error) as exc:
+        # (pandas' parser and decoding errors are ValueErrors, gzip's are OSErrors)
         raise SweepError(f"{path}: not a sweep's runs file ({exc})") from None
-    if tuple(head.columns) != RUN_COLUMNS:
-        raise SweepError(
-            f"{path}: not a sweep's runs file (its columns are {', '.join(head.columns)}); "
-            "choose another --out folder"
-        )
-    # the keys as text (a key of digits only is not a number) and every measure as a float,
-    # so that the summary of a file does not depend on which rows it holds
-    return pd.read_csv(
-        path,
-        dtype={c: _dtype(c) for c in RUN_COLUMNS},
-        keep_default_na=False,
-        na_values=[""],
+    raise SweepError(
+        f"{path}: not a sweep's runs file (its columns are {', '.join(head.columns)}); "
+        "choose another --out folder"
     )
 
 
@@ -238,10 +302,10 @@ CELL_DEGREE_COLUMNS = ("reading_id", "domain", "approach", "robot", "cell", "ind
 def cell_degrees(folder: str | Path, summary: pd.DataFrame | None = None) -> pd.DataFrame:
     """A complete sweep's independent degrees per cell of IDL or CL: each row of
     ``summary.csv`` (reading, domain, approach; or of ``summary``, that file already read)
-    joined by its run key with ``degrees.csv``; an empty frame when the sweep has no IDL or
+    joined by its run key with ``degrees.csv.gz``; an empty frame when the sweep has no IDL or
     CL cells."""
     where = Path(folder)
-    path = where / "degrees.csv"
+    path = where / DEGREES_FILE
     if not path.exists():
         return pd.DataFrame(columns=list(CELL_DEGREE_COLUMNS))
     stored = read_degrees(path)
@@ -260,12 +324,17 @@ def cell_degrees(folder: str | Path, summary: pd.DataFrame | None = None) -> pd.
 
 __all__ = [
     "CELL_DEGREE_COLUMNS",
+    "DEGREES_FILE",
     "DEGREE_COLUMNS",
     "DegreeStore",
+    "LEGACY_FILES",
+    "RUNS_FILE",
     "RUN_COLUMNS",
     "RunStore",
     "adopt",
     "cell_degrees",
+    "check_store",
+    "current_store",
     "degree_rows",
     "has_degrees",
     "read_degrees",

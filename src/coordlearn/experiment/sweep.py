@@ -28,29 +28,36 @@ cell).  A factor given as the string ``"values"`` takes the open point's declare
 defensible values.  Every mistake in the file is one :class:`SweepError` naming the file,
 the key and the problem.
 
-**Runs are stored once and shared.**  Every run goes to ``runs.csv`` under a *run key*, a hash
-of exactly what determines its numbers (:func:`run_key`): the code (a hash of the package's
-sources, :func:`code_version`), the approach, the domain as the reading uses it (map and
-robot cells), the protocol and seed, the dynamics except the Step metric (which only reads
-the stored ``steps_max`` / ``steps_mean``), and only the option group that the approach
-reads (IDL's options for IDL, none for IL and JSAL).  So readings that differ only in IDL's
-options share their IL and JSAL runs, a reading that differs only in ``metric.step_metric``
-shares all of them, an interrupted sweep resumes, and an extended grid runs only what is
-new.  A grid's ``reuse`` key names other sweeps' folders whose stored cells it takes instead
-of running them (the one-at-a-time screens' IL and JSAL cells for their tables on every
-cell).
-A reading is named by :func:`reading_id`, a hash of its fields.
+**Runs are stored once and shared** (:mod:`~coordlearn.experiment.run_store`).  Every run
+goes to ``runs.csv.gz`` under a *run key*, a hash of exactly what determines its numbers
+besides the code (:func:`~coordlearn.experiment.run_keys.run_key`): the approach, the domain
+as the reading uses it (map and robot cells), the protocol and seed, the dynamics except the
+Step metric (which only reads the stored ``steps_max`` / ``steps_mean``), and only the
+option group that the approach reads (IDL's options for IDL, none for IL and JSAL).  The
+code is named once per folder, in ``code_version.csv``
+(:func:`~coordlearn.experiment.run_keys.code_version`): a folder of another code version is
+refused until :mod:`coordlearn.experiment.carry` has checked and carried it.  So readings
+that differ only in IDL's options share their IL and JSAL runs, a reading that differs only
+in ``metric.step_metric`` shares all of them, an interrupted sweep resumes, and an extended
+grid runs only what is new.  A grid's ``reuse`` key names other sweeps' folders whose
+stored cells it takes instead of running them (the one-at-a-time screens' IL and JSAL cells
+for their tables on every cell; a folder of another code version is passed over).  A reading
+is named by :func:`~coordlearn.experiment.run_keys.reading_id`, a hash of its fields.
 
 **Independent degrees.**  The cells of IDL and CL also keep their mean independent degree
-per robot and cell in ``degrees.csv`` (by run key; ``summary.csv`` names each cell's run
-key), and :func:`cell_degrees` gives them per cell of the grid: Fig. 7's claims are judged
-on them across readings.
+per robot and cell in ``degrees.csv.gz`` (by run key; ``summary.csv`` names each cell's run
+key), and :func:`~coordlearn.experiment.run_store.cell_degrees` gives them per cell of the
+grid: Fig. 7's claims are judged on them across readings.
 
-**Outputs are deterministic.**  Runs are stored cell by cell (atomically, at most every few
-seconds and whenever the sweep stops, even by an interruption), ``runs.csv`` is kept in the
-grid's order, and ``summary.csv`` is always computed from the stored (rounded) rows; so the
-files are byte-identical whether the sweep ran in one go or was resumed, on one process, on
-``jobs`` worker processes (joblib) or on a Dask cluster.
+**Where the runs run** (:mod:`~coordlearn.experiment.executors`): in this process, on
+``jobs`` worker processes (joblib) or on a Dask cluster, the runs of a cell a few at a time
+(:data:`~coordlearn.experiment.executors.BATCH_RUNS`) in one call of a worker.
+
+**Outputs are deterministic.**  Runs are stored cell by cell (atomically, every few seconds
+and whenever the sweep stops, even by an interruption; gzip with a fixed header), the run
+store is kept in the grid's order, and ``summary.csv`` is always computed from the stored
+(rounded) rows; so the files are byte-identical whether the sweep ran in one go or was
+resumed, on one process, on ``jobs`` worker processes or on a Dask cluster.
 """
 
 from __future__ import annotations
@@ -66,10 +73,10 @@ from typing import Any
 import pandas as pd
 from tqdm import tqdm
 
-from coordlearn.experiment.executors import check_dask, results
+from coordlearn.experiment.executors import BATCH_RUNS, check_dask, results
 from coordlearn.experiment.grid_file import Grid, load_grid
 from coordlearn.experiment.metrics import summarise_frame
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, RunSummary, Task, make_tasks
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, RunSummary, Task, run_seeds
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import check_writable, write_csv_atomic
 from coordlearn.experiment.run_keys import (
@@ -80,18 +87,23 @@ from coordlearn.experiment.run_keys import (
     write_code_version,
 )
 from coordlearn.experiment.run_store import (
+    RUNS_FILE,
     DegreeStore,
     RunStore,
     adopt,
+    check_store,
     has_degrees,
     read_runs,
     run_rows,
 )
 
-# How often finished cells are written to runs.csv while a sweep goes on: rewriting the whole
-# file after every cell would cost more than the runs in a large sweep of short cells.  An
-# interruption (an exception, Ctrl-C) still writes every finished cell.
+# How often finished cells are written to the run store while a sweep goes on: rewriting the
+# whole file after every cell would cost more than the runs in a large sweep of short cells.
+# At least every _FLUSH_SECONDS, and never more often than _FLUSH_SHARE of the time (a store
+# of 100,000 runs takes a while to compress).  An interruption (an exception, Ctrl-C) still
+# writes every finished cell.
 _FLUSH_SECONDS = 5.0
+_FLUSH_SHARE = 0.02
 
 
 @dataclass(frozen=True)
@@ -133,12 +145,12 @@ def run_sweep(
     *,
     limit: int | None = None,
 ) -> SweepResult:
-    """Run every (reading, domain, approach) cell of ``grid`` that ``out/runs.csv`` lacks,
-    then write ``readings.csv`` and ``summary.csv``.
+    """Run every (reading, domain, approach) cell of ``grid`` that ``out/runs.csv.gz``
+    lacks, then write ``readings.csv`` and ``summary.csv``.
 
     Args:
         grid: the sweep (:func:`load_grid`).
-        out: the output folder; its ``runs.csv`` is reused (a sweep resumes).
+        out: the output folder; its stored runs are reused (a sweep resumes).
         jobs: worker processes (joblib), or Dask workers with ``dask="local"``.
         dask: None (this machine), ``"local"`` (a local Dask cluster of ``jobs`` worker
             processes) or a scheduler's address (``tcp://host:8786``).
@@ -158,13 +170,14 @@ def run_sweep(
     ]
     keys = [run_key(readings[ri], d, a, params, grid.seed) for ri, d, a in cells]
     order = list(dict.fromkeys(keys))
-    store = RunStore(folder / "runs.csv", order, grid.runs)
-    degrees = DegreeStore(folder / "degrees.csv", order)
+    check_store(folder, str(grid.path))
+    store = RunStore(folder, order, grid.runs)
+    degrees = DegreeStore(folder, order)
     first: dict[str, tuple[int, str, str]] = {}  # the first cell (and reading) of each key
     for cell, k in zip(cells, keys):
         first.setdefault(k, cell)
     for other in grid.reuse:
-        if other.is_dir():
+        if other.is_dir():  # only a folder of the current code's runs (adopt checks)
             adopt(other, store, degrees, first, ids, grid.runs)
     # a cell is stored when its runs are, and (for IDL and CL) its degrees too
     missing = [
@@ -178,11 +191,18 @@ def run_sweep(
     todo = missing if limit is None else missing[: max(limit, 0)]
     tasks: list[Task] = []
     task_keys: list[str] = []
+    units: list[list[int]] = []  # the runs of a cell, a few at a time, go to a worker together
+    seeds = run_seeds(grid.seed, params.runs, params.episodes, params.averaged_episodes, 0)
     for k in todo:
         ri, d, a = first[k]
-        for t in make_tasks([d], [a], readings[ri], params, grid.seed, 0, grid.episodes):
-            tasks.append(t)
-            task_keys.append(k)
+        runs = [
+            Task(d, a, readings[ri], params, r, s, sampled, grid.episodes)
+            for r, (s, sampled) in enumerate(seeds)
+        ]
+        for start in range(len(tasks), len(tasks) + len(runs), BATCH_RUNS):
+            units.append(list(range(start, min(start + BATCH_RUNS, len(tasks) + len(runs)))))
+        tasks += runs
+        task_keys += [k] * len(runs)
 
     pending: dict[str, list[RunSummary]] = {}
     executed = 0
@@ -194,9 +214,9 @@ def run_sweep(
         dynamic_ncols=True,
         disable=not progress,
     )
-    last = time.monotonic()
+    last, cost = time.monotonic(), 0.0
     try:
-        for i, result in results(tasks, jobs, dask):
+        for i, result in results(tasks, units, jobs, dask):
             k = task_keys[i]
             executed += 1
             ri, d, a = first[k]
@@ -208,10 +228,12 @@ def run_sweep(
                 store.add(run_rows(k, ids[ri], done))
                 if has_degrees(a):
                     degrees.add(k, done)
-                if time.monotonic() - last >= _FLUSH_SECONDS:
+                if time.monotonic() - last >= max(_FLUSH_SECONDS, cost / _FLUSH_SHARE):
+                    began = time.monotonic()
                     degrees.flush()
                     store.flush()
                     last = time.monotonic()
+                    cost = last - began
     finally:
         bar.close()
         degrees.flush()  # every finished cell, even when the sweep was interrupted
@@ -230,7 +252,7 @@ def run_sweep(
         )
         write_csv_atomic(table, folder / "readings.csv")
         write_csv_atomic(summary, folder / "summary.csv")
-        write_code_version(folder)
+        write_code_version(folder)  # (a folder whose cells were all stored has it already)
         paths += [folder / "readings.csv", folder / "summary.csv", folder / CODE_VERSION_FILE]
         if degrees.path.exists():
             paths.append(degrees.path)
@@ -309,7 +331,7 @@ def add_parser(sub: argparse._SubParsersAction[Any]) -> None:
     )
     p.add_argument("grid", help="the grid file (TOML), e.g. data/sweep/example.toml")
     p.add_argument(
-        "--out", required=True, help="output folder (its runs.csv is reused: a sweep resumes)"
+        "--out", required=True, help="output folder (its stored runs are reused: a sweep resumes)"
     )
     p.add_argument(
         "--jobs",
@@ -347,7 +369,7 @@ def main(args: argparse.Namespace) -> int:
         result = run_sweep(grid, out, args.jobs, args.dask)
     except KeyboardInterrupt:
         print(
-            f"coordlearn: interrupted; the finished cells are kept in {out / 'runs.csv'}, "
+            f"coordlearn: interrupted; the finished cells are kept in {out / RUNS_FILE}, "
             "and the same command resumes",
             file=sys.stderr,
         )
