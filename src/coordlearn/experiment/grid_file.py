@@ -290,7 +290,7 @@ class _GridReader:
                 if key in self.raw:
                     raise self.fail(key, 'only with mode = "sample"')
         listed: tuple[tuple[tuple[int, int], ...], ...] = ()
-        fixed = self.fixed(get_reading(base), domains)
+        fixed = self.fixed(get_reading(base))
         start = Grid(self.path, domains, approaches, 2, 2, 1, base=base, fixed=fixed).base_reading
         if mode == "list":
             if "factors" in self.raw:
@@ -413,14 +413,15 @@ class _GridReader:
             out.append(factor)
         return tuple(out)
 
-    def fixed(self, base: Reading, domains: tuple[str, ...]) -> tuple[tuple[Factor, Any], ...]:
+    def fixed(self, base: Reading) -> tuple[tuple[Factor, Any], ...]:
         """``[fixed]``: departures from the named base that every reading takes, with the
         keys of ``[factors]`` and one value each (checked as a factor of one value)."""
         table = self.raw.get("fixed", {})
         if not isinstance(table, dict):
             raise self.fail("fixed", "must be a table: [fixed] with open point = value")
         one = {key: [value] for key, value in _flatten(table)}
-        factors = self.factors(base, domains, table=one, where="fixed")
+        # (any domain's cells: the base is a whole reading, whichever maps the grid runs)
+        factors = self.factors(base, tuple(DOMAIN_NAMES), table=one, where="fixed")
         pairs = tuple((f, f.values[0]) for f in factors)
         try:
             _set(base, list(pairs))
@@ -673,8 +674,8 @@ def list_grid_text(
     start_fields = start.fields()
     lines = [f"# {line}".rstrip() for line in comment.splitlines()]
     lines += [
-        f"domains = {_toml(list(domains))}",
-        f"approaches = {_toml(list(approaches))}",
+        f"domains = {toml_value(list(domains))}",
+        f"approaches = {toml_value(list(approaches))}",
         f"runs = {runs}",
         f"episodes = {episodes}",
         f"window = {window}",
@@ -683,24 +684,27 @@ def list_grid_text(
         'mode = "list"',
     ]
     if reuse:
-        lines.append(f"reuse = {_toml(list(reuse))}")
+        lines.append(f"reuse = {toml_value(list(reuse))}")
     for reading in readings:
         lines += ["", "[[readings]]"]
         for key, value in reading.fields().items():
             if key not in MAP_FIELDS and value != start_fields[key]:
-                lines.append(f'"{key}" = {_toml(value)}')
+                lines.append(f'"{key}" = {toml_value(value)}')
         for name in DOMAIN_NAMES:
             own, theirs = reading.domain(name), start.domain(name)
             pair = [[int(x) for x in own.coords[s]] for s in own.starts]
             if pair != [[int(x) for x in theirs.coords[s]] for s in theirs.starts]:
-                lines.append(f'"robot_cells.{name}" = {_toml(pair)}')
+                lines.append(f'"robot_cells.{name}" = {toml_value(pair)}')
             own_blocked = reading.blocked_cells.get(name, ())
             if own_blocked != start.blocked_cells.get(name, ()):
-                lines.append(f'"blocked_cells.{name}" = {_toml([list(c) for c in own_blocked])}')
+                lines.append(
+                    f'"blocked_cells.{name}" = {toml_value([list(c) for c in own_blocked])}'
+                )
     return "\n".join(lines) + "\n"
 
 
-def _toml(value: Any) -> str:
+def toml_value(value: Any) -> str:
+    """A value of a reading as TOML: booleans, numbers, strings and lists of them."""
     # the few TOML values a reading holds: booleans, numbers, strings and lists of them
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -709,8 +713,8 @@ def _toml(value: Any) -> str:
     if isinstance(value, str):
         return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     raise TypeError(f"no TOML form for {value!r}")
 
 
-__all__ = ["GRID_KEYS", "MODES", "Factor", "Grid", "list_grid_text", "load_grid"]
+__all__ = ["GRID_KEYS", "MODES", "Factor", "Grid", "list_grid_text", "load_grid", "toml_value"]

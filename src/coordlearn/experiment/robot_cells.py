@@ -1,0 +1,220 @@
+"""Where were the paper's robots?  The exhaustive screen of the robot cells of MIT, PTG, CIT
+and SUNY, and the plausible cells it leaves.
+
+The maps of MIT, PENTAGON, CIT and SUNY come from POMDP files that do not mark the paper's
+robots; the paper says only that "the original state of one robot is the other's goal"
+(Fig. 4's caption).  The robot cells decide how often the IL robots meet, and so most of
+Table III.  Instead of a few hand-picked candidates, every unordered pair of free cells is
+screened (both robots' cells; each goal is the other's start), on the map's own IL and JSAL
+rows only (CL's and IDL's rows choose nothing):
+
+1. **The screen** (:func:`screen_grids`): one grid file per map and base reading,
+   ``data/sweep/cells-<base>-<MAP>.toml``, every pair (``robot_cells.<MAP> = "pairs"``) at
+   the full episode count (10,000 episodes, the last 2,000 averaged) and
+   :data:`SCREEN_RUNS` runs.  The bases (:data:`BASES`) are the first identification's
+   reading and the best reading of the pooled baseline screen (:func:`best_of_pool`: the
+   lowest mean rank over the three uncapped objectives of
+   :mod:`coordlearn.experiment.multiverse`).  Each base is written out as the literal reading
+   with a ``[fixed]`` table, so that the files keep their meaning when the named
+   ``identified`` reading changes.
+2. **Scores** (:func:`pair_scores`): each pair under ``mean_z``, ``pooled_z`` and
+   ``worst_row`` on its map's two baseline rows (6 values: Reward, Collision, Step).
+
+Usage::
+
+    python -m coordlearn.experiment.robot_cells grids
+    for f in data/sweep/cells-*-*.toml; do
+        coordlearn sweep $f --out data/sweep/$(basename $f .toml) --jobs 2
+    done
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.grid_file import toml_value
+from coordlearn.experiment.plausible import pooled, readings_of, scored
+from coordlearn.experiment.readings import LITERAL, Reading, resolve
+from coordlearn.paths import data_dir
+
+#: The maps whose robot cells are a reconstruction.
+MAPS = ("MIT", "PTG", "CIT", "SUNY")
+#: Runs per pair in the screen: the screen only ranks the pairs, and five runs already put
+#: the run-to-run spread of a cell's mean below the gaps between most pairs' scores; the best
+#: pairs are re-run at the paper's 25 runs (and under a second seed) before anything is
+#: chosen.
+SCREEN_RUNS = 5
+#: The paper's episode count and window.
+EPISODES, WINDOW = 10_000, 2_000
+#: The base readings of the screen: the first identification's reading, and the best reading
+#: of the pooled baseline screen (by :func:`best_of_pool`).
+BASES = ("identified", "best")
+
+
+class CellsError(ValueError):
+    """A screen or re-run is missing or incomplete (one line, naming the command)."""
+
+
+def mean_rank_order(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` (scores and ranks per reading, :func:`multiverse.scores`) with its mean
+    rank over the three objectives (``mean_rank``), best first: the one rule by which this
+    reproduction names a best reading (ties: the lower ``mean_z``, then the name or id)."""
+    ranks = [f"rank_{o.key}" for o in mv.OBJECTIVES]
+    out = table.assign(mean_rank=table[ranks].mean(axis=1))
+    by = ["mean_rank", "mean_z"] + (["name"] if "name" in out else ["reading_id"])
+    return out.sort_values(by, kind="mergesort").reset_index(drop=True)
+
+
+def best_of_pool() -> tuple[Reading, pd.Series]:
+    """The best reading of the pooled baseline screens (the 320 readings of
+    :data:`coordlearn.experiment.plausible.SCREENS`) by the mean-rank rule, and its row."""
+    readings, summary = pooled()
+    table = mean_rank_order(scored(readings, summary))
+    row = table.iloc[0]
+    (reading,) = readings_of(readings, [str(row["reading_id"])])
+    return reading, row
+
+
+def base_reading(base: str) -> Reading:
+    """A base of the screen by its name in :data:`BASES`."""
+    if base == "identified":
+        from coordlearn.experiment.readings import IDENTIFIED
+
+        return IDENTIFIED
+    if base == "best":
+        return best_of_pool()[0]
+    raise CellsError(f"unknown base {base!r}; choose from {', '.join(BASES)}")
+
+
+def fixed_table(reading: Reading, skip: Sequence[str] = ()) -> list[str]:
+    """The ``[fixed]`` lines that make the literal reading ``reading`` (its departures as
+    ``group.name`` keys, robot and blocked cells as ``<field>.<MAP>``), leaving out the map
+    fields of the domains in ``skip``."""
+    lines = ["[fixed]"]
+    literal = LITERAL.fields()
+    for key, value in reading.fields().items():
+        if key in ("robot_cells", "blocked_cells"):
+            continue
+        if value != literal[key]:
+            invented = "  # an invented rule" if resolve(key).invented else ""
+            lines.append(f'"{key}" = {toml_value(value)}{invented}')
+    for dom, pair in sorted(reading.robot_cells.items()):
+        if dom not in skip:
+            lines.append(f'"robot_cells.{dom}" = {toml_value([list(c) for c in pair])}')
+    for dom, cells in sorted(reading.blocked_cells.items()):
+        if dom not in skip:
+            lines.append(f'"blocked_cells.{dom}" = {toml_value([list(c) for c in cells])}')
+    return lines
+
+
+def screen_grid(base: str, domain: str, reading: Reading, note: str = "") -> str:
+    """The grid file of the screen of ``domain``'s robot cells around ``reading``."""
+    name = f"cells-{base}-{domain}"
+    comment = [
+        f"The exhaustive screen of {domain}'s robot cells around the {base} base reading{note}:",
+        "every unordered pair of free cells (robot 1's and robot 2's start; each goal is the",
+        f"other's start), IL and JSAL, {SCREEN_RUNS} runs x {EPISODES:,} episodes (the last "
+        f"{WINDOW:,} averaged).",
+        "Written by: python -m coordlearn.experiment.robot_cells grids",
+        f"  coordlearn sweep data/sweep/{name}.toml --out data/sweep/{name} --jobs 2",
+    ]
+    lines = [f"# {line}".rstrip() for line in comment]
+    lines += [
+        f'domains = ["{domain}"]',
+        'approaches = ["IL", "JSAL"]',
+        f"runs = {SCREEN_RUNS}",
+        f"episodes = {EPISODES}",
+        f"window = {WINDOW}",
+        "seed = 0",
+        'base = "literal"',
+        'mode = "grid"',
+        "",
+        *fixed_table(reading, skip=[domain]),
+        "",
+        "[factors]",
+        f'"robot_cells.{domain}" = "pairs"',
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def screen_grids(bases: Sequence[str] = BASES) -> dict[str, str]:
+    """Every screen grid file (``cells-<base>-<MAP>``: its text)."""
+    out: dict[str, str] = {}
+    for base in bases:
+        reading = base_reading(base)
+        note = ""
+        if base == "best":
+            _, row = best_of_pool()
+            note = f" ({row['label']} of the pooled screen, mean rank {row['mean_rank']:.2f})"
+        for domain in MAPS:
+            out[f"cells-{base}-{domain}"] = screen_grid(base, domain, reading, note)
+    return out
+
+
+def sweep_folder(name: str) -> Path:
+    """``data/sweep/<name>``."""
+    return data_dir() / "sweep" / name
+
+
+def complete_folder(name: str) -> Path:
+    """The committed sweep ``data/sweep/<name>``, or CellsError naming the command."""
+    folder = sweep_folder(name)
+    if not (folder / "summary.csv").exists():
+        raise CellsError(
+            f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
+            f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
+        )
+    return folder
+
+
+def pair_scores(summary: pd.DataFrame, readings: pd.DataFrame, domain: str) -> pd.DataFrame:
+    """Per reading of a screen (one robot-cell pair of ``domain``), its pair and its scores
+    and ranks on ``domain``'s IL and JSAL rows, best first by the mean-rank rule."""
+    table = mv.scores(mv.misfits(summary[summary["domain"] == domain]))
+    cells = readings.set_index("reading_id")["robot_cells"].map(lambda text: _pair(text, domain))
+    table = table.assign(pair=table["reading_id"].map(cells))
+    return mean_rank_order(table)
+
+
+def _pair(text: Any, domain: str) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    import json
+
+    from coordlearn.env.domains import load_domain
+
+    cells = json.loads(text) if isinstance(text, str) and text.strip() else {}
+    pair = cells.get(domain)
+    if pair is None:  # the map file's own pair
+        dom = load_domain(domain)
+        a, b = (tuple(int(x) for x in dom.coords[s]) for s in dom.starts)
+        return ((a[0], a[1]), (b[0], b[1]))
+    return ((int(pair[0][0]), int(pair[0][1])), (int(pair[1][0]), int(pair[1][1])))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m coordlearn.experiment.robot_cells",
+        description="write the grid files of the robot-cell study",
+    )
+    ap.add_argument("step", choices=("grids",))
+    ap.parse_args(argv)
+    try:
+        files = screen_grids()
+    except (CellsError, ValueError) as exc:
+        print(f"coordlearn: error: {exc}", file=sys.stderr)
+        return 2
+    for name, text in files.items():
+        path = sweep_folder(f"{name}.toml")
+        path.write_text(text, encoding="utf-8")
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
