@@ -83,7 +83,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    files = sorted((data_dir() / "sweep").glob("cells-*.toml"))
+    files = sorted((data_dir() / "sweep").glob("cells-*-*.toml"))
     if not files:
         print(
             "no data/sweep/cells-*.toml: write them first "

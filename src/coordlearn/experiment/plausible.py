@@ -140,7 +140,7 @@ def noise_grid(screens: Sequence[str] = SCREENS, top: int = TOP) -> str:
     )
     return list_grid_text(
         readings_of(readings, ids),
-        base="identified",
+        base="literal",
         domains=SMALL_DOMAINS + LARGE_DOMAINS,
         approaches=mv.BASELINES,
         seed=NOISE_SEED,
@@ -196,7 +196,7 @@ def plausible_grid(screens: Sequence[str] = SCREENS) -> str:
     )
     return list_grid_text(
         readings_of(readings, ids),
-        base="identified",
+        base="literal",
         domains=SMALL_DOMAINS + LARGE_DOMAINS,
         approaches=approach_names(),
         seed=0,

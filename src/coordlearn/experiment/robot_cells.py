@@ -36,12 +36,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from coordlearn.experiment import multiverse as mv
-from coordlearn.experiment.grid_file import toml_value
+from coordlearn.experiment.grid_file import list_grid_text, toml_value
 from coordlearn.experiment.plausible import pooled, readings_of, scored
 from coordlearn.experiment.readings import LITERAL, Reading, resolve
+from coordlearn.experiment.run_keys import reading_id
 from coordlearn.paths import data_dir
 
 #: The maps whose robot cells are a reconstruction.
@@ -56,6 +58,20 @@ EPISODES, WINDOW = 10_000, 2_000
 #: The base readings of the screen: the first identification's reading, and the best reading
 #: of the pooled baseline screen (by :func:`best_of_pool`).
 BASES = ("identified", "best")
+#: The best pairs per map and base that are re-run at the paper's 25 runs under seed 0
+#: (``cells-rerun``) and under a second master seed (``cells-noise``).
+TOP = 20
+RUNS = 25
+NOISE_SEED = 1
+RERUN, NOISE = "cells-rerun", "cells-noise"
+#: The least number of plausible pairs per map and base (a rule of this reproduction).
+MIN_CELLS = 5
+#: The rebuilt plausible set: each reading of the multiverse's plausible set
+#: (``data/sweep/plausible``) with :data:`ASSIGNMENTS` draws of the four maps' robot cells
+#: from their plausible pairs, on all 45 cells at the full protocol.
+REBUILT = "plausible-cells"
+ASSIGNMENTS = 5
+SET_SEED = 0
 
 
 class CellsError(ValueError):
@@ -197,15 +213,205 @@ def _pair(text: Any, domain: str) -> tuple[tuple[int, int], tuple[int, int]] | N
     return ((int(pair[0][0]), int(pair[0][1])), (int(pair[1][0]), int(pair[1][1])))
 
 
+def screen_name(base: str, domain: str) -> str:
+    """The screen's folder (and grid file) name, ``cells-<base>-<MAP>``."""
+    return f"cells-{base}-{domain}"
+
+
+def screen(base: str, domain: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """A complete screen's scores per pair (best first, :func:`pair_scores`) and its
+    ``readings.csv``."""
+    readings, summary = _read(screen_name(base, domain))
+    return pair_scores(summary, readings, domain), readings
+
+
+def _read(name: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    # a complete sweep's readings.csv and summary.csv, the reading ids as text
+    folder = complete_folder(name)
+    readings = pd.read_csv(
+        folder / "readings.csv", keep_default_na=False, dtype={"reading_id": str}
+    )
+    return readings, pd.read_csv(folder / "summary.csv", dtype={"reading_id": str})
+
+
+def top_readings(top: int = TOP) -> list[tuple[str, str, Reading]]:
+    """(base, map, reading) of the ``top`` best pairs per map and base of the screens, by
+    the mean-rank rule."""
+    out = []
+    for base in BASES:
+        for domain in MAPS:
+            table, readings = screen(base, domain)
+            ids = table["reading_id"].head(top).tolist()
+            out += [(base, domain, r) for r in readings_of(readings, ids)]
+    return out
+
+
+def rerun_grid(seed: int) -> str:
+    """The ``list`` grid of the best pairs at the paper's 25 runs, under master ``seed``
+    (0: ``cells-rerun``; :data:`NOISE_SEED`: ``cells-noise``)."""
+    chosen = top_readings()
+    name = RERUN if seed == 0 else NOISE
+    comment = (
+        f"The robot-cell study's re-run: the {TOP} best pairs of each map and base of the\n"
+        f"screens (by mean rank over the three objectives), {len(chosen)} readings, at the\n"
+        f"paper's {RUNS} runs under master seed {seed}"
+        + (" (the second seed: the scores' noise)" if seed else "")
+        + ".\nWritten by: python -m coordlearn.experiment.robot_cells rerun\n"
+        f"  coordlearn sweep data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
+    )
+    return list_grid_text(
+        [r for _, _, r in chosen],
+        base="literal",
+        domains=MAPS,
+        approaches=mv.BASELINES,
+        runs=RUNS,
+        episodes=EPISODES,
+        window=WINDOW,
+        seed=seed,
+        comment=comment,
+    )
+
+
+def rerun_scores(seed: int = 0) -> pd.DataFrame:
+    """Per re-run pair (base, map, reading id, pair): its scores on its own map's two
+    baseline rows at 25 runs under master ``seed``."""
+    readings, summary = _read(RERUN if seed == 0 else NOISE)
+    rows = []
+    for base, domain, reading in top_readings():
+        rid = reading_id(reading)
+        table = pair_scores(summary[summary["reading_id"] == rid], readings, domain)
+        rows.append(table.assign(base=base, domain=domain))
+    out = pd.concat(rows, ignore_index=True)
+    return out[["base", "domain", "reading_id", "pair", *(o.key for o in mv.OBJECTIVES)]]
+
+
+def _ranked(group: pd.DataFrame) -> pd.DataFrame:
+    table = group.copy()
+    for o in mv.OBJECTIVES:
+        table[f"rank_{o.key}"] = table[o.key].rank(method="min").astype(int)
+    return mean_rank_order(table)
+
+
+def cell_noise() -> pd.DataFrame:
+    """Per map and base, each objective's noise: the change of a re-run pair's score
+    between the two master seeds that nine pairs in ten stay within (as
+    :func:`multiverse.score_noise` for readings)."""
+    first, second = rerun_scores(0), rerun_scores(NOISE_SEED)
+    rows = []
+    for (base, domain), g in first.groupby(["base", "domain"], sort=False):
+        other = second[(second["base"] == base) & (second["domain"] == domain)]
+        noise = mv.score_noise(g, other)
+        rows.append({"base": base, "domain": domain, **noise})
+    return pd.DataFrame(rows)
+
+
+def plausible_cells(minimum: int = MIN_CELLS) -> pd.DataFrame:
+    """Per map and base, the plausible pairs: every re-run pair within each objective's
+    noise of the best (at 25 runs, seed 0), in the mean-rank order, filled up to
+    ``minimum`` pairs with the next ones by worst rank over the objectives (a rule of this
+    reproduction; ``strict`` marks the pairs within the noise)."""
+    scores = rerun_scores(0)
+    noise = cell_noise().set_index(["base", "domain"])
+    parts = []
+    for (base, domain), g in scores.groupby(["base", "domain"], sort=False):
+        table = _ranked(g)
+        within = np.ones(len(table), dtype=bool)
+        for o in mv.OBJECTIVES:
+            gap = table[o.key] - table[o.key].min()
+            within &= (gap <= noise.loc[(base, domain), o.key]).to_numpy()
+        worst = table[[f"rank_{o.key}" for o in mv.OBJECTIVES]].max(axis=1)
+        table = table.assign(strict=within, worst_rank=worst)
+        ordered = table.sort_values(["worst_rank", "mean_rank", "mean_z"], kind="mergesort")
+        keep = list(table.index[within])
+        for i in ordered.index:
+            if len(keep) >= minimum:
+                break
+            if i not in keep:
+                keep.append(i)
+        parts.append(table.loc[sorted(keep)])
+    return pd.concat(parts, ignore_index=True)
+
+
+def plausible_pairs() -> dict[str, list[tuple[tuple[int, int], tuple[int, int]]]]:
+    """Per map, its plausible pairs under either base (:func:`plausible_cells`): the
+    identified base's in their order, then the best base's that are new."""
+    cells = plausible_cells()
+    out: dict[str, list[tuple[tuple[int, int], tuple[int, int]]]] = {}
+    for domain in MAPS:
+        for base in BASES:
+            mine = cells[(cells["base"] == base) & (cells["domain"] == domain)]
+            for pair in mine["pair"]:
+                if pair not in out.setdefault(domain, []):
+                    out[domain].append(pair)
+    return out
+
+
+def rebuilt_readings() -> list[Reading]:
+    """The rebuilt plausible set: each reading of the multiverse's plausible set, once per
+    draw ``j`` of :data:`ASSIGNMENTS`, with the four maps' robot cells drawn from their
+    plausible pairs (:func:`plausible_pairs`): for reading ``i`` and map ``m`` a seeded
+    permutation of the map's pairs, of which draw ``j`` takes the ``j``-th, so that a reading
+    meets a different pair of every map in each draw."""
+    pairs = plausible_pairs()
+    readings, _ = _read("plausible")
+    out = []
+    for i, base in enumerate(readings_of(readings, readings["reading_id"].tolist())):
+        perms = {
+            m: np.random.default_rng([SET_SEED, i, k]).permutation(len(pairs[m]))
+            for k, m in enumerate(MAPS)
+        }
+        for j in range(ASSIGNMENTS):
+            cells = dict(base.robot_cells)
+            for m in MAPS:
+                cells[m] = pairs[m][int(perms[m][j % len(pairs[m])])]
+            out.append(base.replace(name=f"plausible-{i + 1:02d}/cells-{j + 1}", robot_cells=cells))
+    return out
+
+
+def rebuilt_grid() -> str:
+    """The ``list`` grid of the rebuilt plausible set on all 45 cells (seed 0)."""
+    from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+    from coordlearn.learners import approach_names
+
+    readings = rebuilt_readings()
+    pairs = plausible_pairs()
+    comment = (
+        f"The multiverse's plausible set rebuilt with the robot-cell study: each of the\n"
+        f"plausible set's readings (data/sweep/plausible) {ASSIGNMENTS} times, with the robot\n"
+        "cells of MIT, PTG, CIT and SUNY drawn from their plausible pairs ("
+        + ", ".join(f"{m} {len(pairs[m])}" for m in MAPS)
+        + f");\n{len(readings)} readings on all 45 cells at the paper's protocol.\n"
+        "Written by: python -m coordlearn.experiment.robot_cells set\n"
+        f"  coordlearn sweep data/sweep/{REBUILT}.toml --out data/sweep/{REBUILT} --jobs 2"
+    )
+    return list_grid_text(
+        readings,
+        base="literal",
+        domains=SMALL_DOMAINS + LARGE_DOMAINS,
+        approaches=approach_names(),
+        runs=RUNS,
+        episodes=EPISODES,
+        window=WINDOW,
+        seed=0,
+        comment=comment,
+        reuse=["plausible", RERUN, "tables-identified", "tables-literal"],
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m coordlearn.experiment.robot_cells",
         description="write the grid files of the robot-cell study",
     )
-    ap.add_argument("step", choices=("grids",))
-    ap.parse_args(argv)
+    ap.add_argument("step", choices=("grids", "rerun", "set"))
+    args = ap.parse_args(argv)
     try:
-        files = screen_grids()
+        if args.step == "grids":
+            files = screen_grids()
+        elif args.step == "rerun":
+            files = {RERUN: rerun_grid(0), NOISE: rerun_grid(NOISE_SEED)}
+        else:
+            files = {REBUILT: rebuilt_grid()}
     except (CellsError, ValueError) as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
