@@ -166,7 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--runs", type=int, default=25)
     ident.add_argument("--episodes", type=int, default=10_000)
     ident.add_argument("--seed", type=int, default=0)
-    ident.add_argument("--stage", choices=("all", "grid", "cells"), default="all")
+    ident.add_argument(
+        "--stage",
+        choices=("all", "grid", "cells", "pool"),
+        default="all",
+        help="pool: the second identification, the best reading of the rebuilt plausible "
+        "set (data/sweep/plausible-cells), written to OUT/identified.csv",
+    )
     ident.add_argument("--out", default="data/identification")
 
     from coordlearn.experiment import sweep

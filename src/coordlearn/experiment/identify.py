@@ -442,8 +442,32 @@ def unfit_rows(rows: pd.DataFrame, threshold: float = 2.0) -> pd.DataFrame:
     )
 
 
+#: The second identification's file: the reading that ``IDENTIFIED`` names, with its scores.
+IDENTIFIED_FILE = "identified.csv"
+
+
+def write_identified(out: str | Path) -> pd.DataFrame:
+    """The second identification (after the robot-cell study): the best reading of the
+    rebuilt plausible set on the 18 IL and JSAL rows by the mean-rank rule over the three
+    uncapped objectives (:func:`coordlearn.experiment.robot_cells.identified_choice`),
+    written to ``out/identified.csv`` as one row of its fields and scores."""
+    from coordlearn.experiment.robot_cells import identified_choice
+
+    reading, row = identified_choice()
+    scores = {k: row[k] for k in row.index if k not in ("name", "reading_id")}
+    table = pd.DataFrame([{"reading_id": row["reading_id"], **reading.fields(), **scores}])
+    folder = check_writable(out)
+    write_csv_atomic(table, folder / IDENTIFIED_FILE)
+    return table
+
+
 def main(args) -> int:
     """``coordlearn identify``: run the study and print the readings, best first."""
+    if args.stage == "pool":
+        table = write_identified(args.out)
+        print(table.T.to_string(header=False))
+        print(f"wrote {Path(args.out) / IDENTIFIED_FILE}", file=sys.stderr)
+        return 0
     table = run_study(
         args.out,
         runs=args.runs,

@@ -398,6 +398,26 @@ def rebuilt_grid() -> str:
     )
 
 
+def rebuilt_scores() -> pd.DataFrame:
+    """Every reading of the rebuilt plausible set scored on the 18 IL and JSAL rows under
+    the three objectives, best first by the mean-rank rule (with the reading's name)."""
+    readings, summary = _read(REBUILT)
+    table = mv.scores(mv.misfits(summary))
+    table = table.merge(readings[["reading_id", "name"]], on="reading_id")
+    return mean_rank_order(table)
+
+
+def identified_choice() -> tuple[Reading, pd.Series]:
+    """The second identification: the best reading of the rebuilt plausible set by the
+    mean-rank rule over the three uncapped objectives (its robot cells from the study's
+    plausible pairs), and its row of scores.  :data:`coordlearn.experiment.readings.IDENTIFIED`
+    is this reading (``tests/test_readings.py`` checks it)."""
+    readings, _ = _read(REBUILT)
+    row = rebuilt_scores().iloc[0]
+    (reading,) = readings_of(readings, [str(row["reading_id"])])
+    return reading, row
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m coordlearn.experiment.robot_cells",
