@@ -250,17 +250,19 @@ def rerun_grid(seed: int) -> str:
     """The ``list`` grid of the best pairs at the paper's 25 runs, under master ``seed``
     (0: ``cells-rerun``; :data:`NOISE_SEED`: ``cells-noise``)."""
     chosen = top_readings()
+    # (a base's own pair can be among the best of two maps: the same reading, run once)
+    unique = list({reading_id(r): r for _, _, r in chosen}.values())
     name = RERUN if seed == 0 else NOISE
     comment = (
         f"The robot-cell study's re-run: the {TOP} best pairs of each map and base of the\n"
-        f"screens (by mean rank over the three objectives), {len(chosen)} readings, at the\n"
+        f"screens (by mean rank over the three objectives), {len(unique)} readings, at the\n"
         f"paper's {RUNS} runs under master seed {seed}"
         + (" (the second seed: the scores' noise)" if seed else "")
         + ".\nWritten by: python -m coordlearn.experiment.robot_cells rerun\n"
         f"  coordlearn sweep data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
     )
     return list_grid_text(
-        [r for _, _, r in chosen],
+        unique,
         base="literal",
         domains=MAPS,
         approaches=mv.BASELINES,
