@@ -3,8 +3,12 @@
 The committed results live in ``data/results/<reading>/`` (written by ``coordlearn
 reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
 Every claim of Section V is one :class:`Claim` of :data:`CLAIMS`: its text, where the paper
-makes it, its criterion, a check from the :class:`Evidence` of a summary table (and, for
-Fig. 7's claims, the independent degrees) to a verdict, and an explanation of that verdict.
+makes it, its criterion, one number (its *margin*) computed from the :class:`Evidence` of a
+summary table (and, for Fig. 7's claims, the independent degrees), the :class:`Threshold` the
+margin must pass for the claim to hold, the numbers behind the verdict and an explanation of
+it.  The threshold is written once per claim and read by everything that judges the claim:
+chapter 8's verdicts, their explanations, and the multiverse's robust shares and
+specification curves (:mod:`coordlearn.paper.robust_claims`).
 The same criterion is applied to the paper's own table, where it can be, and to each of our
 readings.  The identification study's tables are read by :mod:`coordlearn.experiment.identify`.
 """
@@ -91,8 +95,11 @@ def side_by_side(
 
 
 def _value(table: pd.DataFrame, domain: str, approach: str, col: str) -> float:
-    hit = table[(table["domain"] == domain) & (table["approach"] == approach)]
-    return float(hit[col].iloc[0]) if len(hit) else float("nan")
+    """``col`` of the (first) row of ``domain`` and ``approach``, nan when there is none
+    (on the columns' arrays: the claims read thousands of values per sweep)."""
+    hit = (table["domain"].to_numpy() == domain) & (table["approach"].to_numpy() == approach)
+    values = table[col].to_numpy()[hit]
+    return float(values[0]) if len(values) else float("nan")
 
 
 def conflict_cells(domain_name: str, reading: str | Reading = "identified") -> np.ndarray:
@@ -127,81 +134,202 @@ class Evidence:
         return self.setting if self.setting is not None else self.reading
 
 
+#: A margin within this much of its threshold (relative to the threshold, or absolute below
+#: 1) is *at* the threshold: the tables' values are six-digit decimals, whose differences
+#: and ratios are off by rounding in the last bits of a float (IDL's 352.8 Q values over
+#: JSAL's 7,056 is 0.05 in decimals), so an equality in the numbers is an equality here.
+TOLERANCE = 1e-9
+
+#: The comparisons a :class:`Threshold` can make.
+RULES = (">", ">=", "<", "<=")
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """Where a claim's margin must lie: ``rule`` (``>``, ``>=``, ``<``, ``<=``) ``value``.
+
+    A margin within :data:`TOLERANCE` of ``value`` is at it: it holds for ``>=`` and ``<=``
+    and fails for ``>`` and ``<``.  A margin that is not a number (a missing row) fails.
+    """
+
+    value: float
+    rule: str
+
+    def __post_init__(self) -> None:
+        if self.rule not in RULES:
+            raise ValueError(f"rule must be one of {', '.join(RULES)}, got {self.rule!r}")
+
+    def at(self, margin: float) -> bool:
+        """Whether ``margin`` is at the threshold (within :data:`TOLERANCE`)."""
+        return abs(margin - self.value) <= TOLERANCE * max(1.0, abs(self.value))
+
+    def holds(self, margin: float) -> bool:
+        """Whether a claim whose margin is ``margin`` holds."""
+        if np.isnan(margin):
+            return False
+        if self.at(margin):
+            return self.rule in (">=", "<=")
+        return margin > self.value if self.rule.startswith(">") else margin < self.value
+
+    def __str__(self) -> str:
+        return f"{self.rule} {self.value:g}"
+
+
 @dataclass(frozen=True)
 class Claim:
-    """One statement of Section V: where it is made, the criterion that checks it, the check
-    itself (a verdict and the numbers behind it) and a short explanation of the verdict,
-    computed from the same evidence."""
+    """One statement of Section V: where it is made, the criterion that checks it, and the
+    check itself as one number and one threshold: the claim holds when its ``margin`` on the
+    evidence satisfies its :class:`Threshold` (the same threshold for chapter 8's verdicts,
+    the explanation and the multiverse's robust shares and specification curves).  ``label``
+    says what the margin is; ``numbers`` gives the numbers behind the verdict and ``explain``
+    a short explanation of it, both computed from the same evidence."""
 
     key: str
     text: str
     where: str
     criterion: str
-    check: Callable[[Evidence], tuple[bool, str]]
+    label: str
+    margin: Callable[[Evidence], float]
+    threshold: Threshold
+    numbers: Callable[[Evidence], str]
     explain: Callable[[Evidence], str]
     #: The claim rests on the independent degrees of Fig. 7, which the paper does not
     #: publish: it can be checked on our readings only.
     needs_degrees: bool = False
 
+    def holds(self, e: Evidence) -> bool:
+        """The verdict: the margin on ``e`` against the threshold."""
+        return self.threshold.holds(float(self.margin(e)))
 
-# ..................................................................... the checks
+    def check(self, e: Evidence) -> tuple[bool, str]:
+        """The verdict and the numbers behind it."""
+        return self.holds(e), self.numbers(e)
 
 
-def _idl_beats_il(e: Evidence) -> tuple[bool, str]:
+# ..................................................................... thresholds
+
+#: The threshold of each claim, by key: the one place a claim's threshold is written.
+IDL_BEATS_IL = Threshold(0.0, ">")  # IDL's reward minus IL's, on every map but SUNY
+NEAR = Threshold(1.0, "<=")  # |JSAL - IDL| reward, small maps
+IDL_BEATS_CL = Threshold(0.0, ">")  # IDL's reward minus the better CL's, small maps
+FEWER_COLLISIONS = Threshold(0.0, ">=")  # the least of IL's, CL1's, CL2's minus IDL's
+CMU_GAP = Threshold(5.0, ">")  # IL's reward minus JSAL's on CMU
+SIZE_TREND = Threshold(0.0, "<")  # Spearman's rho of JSAL's Q values and reward
+Q_SHARE = Threshold(0.05, "<")  # IDL's Q values as a share of JSAL's
+BELOW_CL = Threshold(0.0, ">")  # the smaller CL's Q values minus IDL's
+STEP_ORDER = Threshold(0.0, ">")  # the smaller of IDL - IL and JSAL - IDL, Step
+UNSTABLE = Threshold(0.0, ">")  # JSAL's Step interval minus the widest other
+IL_GOOD = Threshold(15.0, ">")  # IL's reward on MIT, CIT, SUNY, CMU
+AT_CONFLICTS = Threshold(0.0, ">")  # mean 1 - xi on the shared cells minus elsewhere
+LOWER_TR = Threshold(0.0, ">")  # the smaller of HG's and TTG's mean 1 - xi minus TR's
+
+
+def _lowest(values: list[float]) -> float:
+    """The smallest value, or nan when one is missing (Python's ``min`` would depend on
+    where the nan is)."""
+    return float("nan") if any(np.isnan(v) for v in values) else float(min(values))
+
+
+def _highest(values: list[float]) -> float:
+    return float("nan") if any(np.isnan(v) for v in values) else float(max(values))
+
+
+# ..................................................................... margins and numbers
+
+#: The maps of the first claim: all but SUNY, where the paper says coordination is not needed.
+NOT_SUNY = tuple(d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY")
+#: The large maps where the paper says IL already does well.
+IL_GOOD_MAPS = ("MIT", "CIT", "SUNY", "CMU")
+
+
+def _idl_minus_il(e: Evidence) -> float:
     t = e.table
-    doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY"]
-    parts, ok = [], True
-    for d in doms:
-        a, b = _value(t, d, "IDL", "reward"), _value(t, d, "IL", "reward")
-        ok &= a > b
-        parts.append(f"{d} {a:.2f} vs {b:.2f}")
-    return bool(ok), "; ".join(parts)
+    return _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in NOT_SUNY])
 
 
-def _idl_near_jsal(e: Evidence) -> tuple[bool, str]:
+def _idl_beats_il(e: Evidence) -> str:
     t = e.table
-    gaps = {
-        d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward") for d in SMALL_DOMAINS
-    }
-    return (
-        all(abs(g) <= 1.0 for g in gaps.values()),
-        "; ".join(f"{d} gap {g:+.2f}" for d, g in gaps.items()),
+    return "; ".join(
+        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs {_value(t, d, 'IL', 'reward'):.2f}"
+        for d in NOT_SUNY
     )
 
 
-def _idl_beats_cl(e: Evidence) -> tuple[bool, str]:
+def _jsal_gaps(t: pd.DataFrame) -> dict[str, float]:
+    return {
+        d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward") for d in SMALL_DOMAINS
+    }
+
+
+def _largest_jsal_gap(e: Evidence) -> float:
+    return _highest([abs(g) for g in _jsal_gaps(e.table).values()])
+
+
+def _idl_near_jsal(e: Evidence) -> str:
+    return "; ".join(f"{d} gap {g:+.2f}" for d, g in _jsal_gaps(e.table).items())
+
+
+def _best_cl(t: pd.DataFrame, d: str, column: str = "reward") -> float:
+    return _highest([_value(t, d, "CL1", column), _value(t, d, "CL2", column)])
+
+
+def _idl_over_cl(e: Evidence) -> float:
     t = e.table
-    parts, ok = [], True
-    for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "reward")
-        b = max(_value(t, d, "CL1", "reward"), _value(t, d, "CL2", "reward"))
-        ok &= a > b
-        parts.append(f"{d} {a:.2f} vs best CL {b:.2f}")
-    return bool(ok), "; ".join(parts)
+    return _lowest([_value(t, d, "IDL", "reward") - _best_cl(t, d) for d in SMALL_DOMAINS])
 
 
-def _idl_fewer_collisions(e: Evidence) -> tuple[bool, str]:
+def _idl_beats_cl(e: Evidence) -> str:
     t = e.table
-    parts, ok = [], True
-    for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "collision_fraction")
-        b = min(_value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2"))
-        ok &= a <= b
-        parts.append(f"{d} {a:.2f} vs {b:.2f}")
-    return bool(ok), "; ".join(parts)
+    return "; ".join(
+        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs best CL {_best_cl(t, d):.2f}"
+        for d in SMALL_DOMAINS
+    )
 
 
-def _jsal_cmu(e: Evidence) -> tuple[bool, str]:
+def _least_other_collisions(t: pd.DataFrame, d: str) -> float:
+    return _lowest([_value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")])
+
+
+def _collision_lead(e: Evidence) -> float:
+    t = e.table
+    return _lowest(
+        [
+            _least_other_collisions(t, d) - _value(t, d, "IDL", "collision_fraction")
+            for d in SMALL_DOMAINS
+        ]
+    )
+
+
+def _idl_fewer_collisions(e: Evidence) -> str:
+    t = e.table
+    return "; ".join(
+        f"{d} {_value(t, d, 'IDL', 'collision_fraction'):.2f} vs "
+        f"{_least_other_collisions(t, d):.2f}"
+        for d in SMALL_DOMAINS
+    )
+
+
+def _cmu_gap(e: Evidence) -> float:
+    return _value(e.table, "CMU", "IL", "reward") - _value(e.table, "CMU", "JSAL", "reward")
+
+
+def _jsal_cmu(e: Evidence) -> str:
     a, b = _value(e.table, "CMU", "JSAL", "reward"), _value(e.table, "CMU", "IL", "reward")
-    return a < b - 5.0, f"JSAL {a:.2f} vs IL {b:.2f}"
+    return f"JSAL {a:.2f} vs IL {b:.2f}"
 
 
-def _jsal_size(e: Evidence) -> tuple[bool, str]:
-    doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
-    reward = [_value(e.table, d, "JSAL", "reward") for d in doms]
-    rho = stats.spearmanr(size, reward).statistic
-    return bool(rho < 0), f"Spearman rho(Q values, reward) = {rho:+.2f} over the nine maps"
+def _size_rho(t: pd.DataFrame, doms: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS) -> float:
+    size = [_value(t, d, "JSAL", "q_values") for d in doms]
+    reward = [_value(t, d, "JSAL", "reward") for d in doms]
+    return float(stats.spearmanr(size, reward).statistic)
+
+
+def _jsal_rho(e: Evidence) -> float:
+    return _size_rho(e.table)
+
+
+def _jsal_size(e: Evidence) -> str:
+    return f"Spearman rho(Q values, reward) = {_size_rho(e.table):+.2f} over the nine maps"
 
 
 def _q_share(t: pd.DataFrame) -> dict[str, float]:
@@ -212,78 +340,145 @@ def _q_share(t: pd.DataFrame) -> dict[str, float]:
     }
 
 
-def _idl_q_share(e: Evidence) -> tuple[bool, str]:
+def _largest_q_share(e: Evidence) -> float:
+    return _highest(list(_q_share(e.table).values()))
+
+
+def _idl_q_share(e: Evidence) -> str:
     share = _q_share(e.table)
-    return (
-        all(s < 0.05 for s in share.values()),
-        f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})",
+    return f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})"
+
+
+def _smaller_cl(t: pd.DataFrame, d: str) -> float:
+    return _lowest([_value(t, d, "CL1", "q_values"), _value(t, d, "CL2", "q_values")])
+
+
+def _q_below_cl(e: Evidence) -> float:
+    t = e.table
+    return _lowest([_smaller_cl(t, d) - _value(t, d, "IDL", "q_values") for d in SMALL_DOMAINS])
+
+
+def _idl_q_below_cl(e: Evidence) -> str:
+    t = e.table
+    return "; ".join(
+        f"{d} {_value(t, d, 'IDL', 'q_values'):.0f} vs {_smaller_cl(t, d):.0f}"
+        for d in SMALL_DOMAINS
     )
 
 
-def _idl_q_below_cl(e: Evidence) -> tuple[bool, str]:
-    t = e.table
-    parts, ok = [], True
+def _steps(t: pd.DataFrame, d: str) -> tuple[float, float, float]:
+    il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
+    return il, idl, js
+
+
+def _step_gap(e: Evidence) -> float:
+    gaps = []
     for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "q_values")
-        b = min(_value(t, d, "CL1", "q_values"), _value(t, d, "CL2", "q_values"))
-        ok &= a < b
-        parts.append(f"{d} {a:.0f} vs {b:.0f}")
-    return bool(ok), "; ".join(parts)
+        il, idl, js = _steps(e.table, d)
+        gaps += [idl - il, js - idl]
+    return _lowest(gaps)
 
 
-def _step_order(e: Evidence) -> tuple[bool, str]:
-    parts, ok = [], True
+def _step_order(e: Evidence) -> str:
+    return "; ".join(
+        "{} {:.1f} < {:.1f} < {:.1f}".format(d, *_steps(e.table, d)) for d in SMALL_DOMAINS
+    )
+
+
+def _step_intervals(t: pd.DataFrame, d: str) -> dict[str, float]:
+    return {a: _value(t, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+
+
+def _jsal_interval_lead(e: Evidence) -> float:
+    leads = []
     for d in SMALL_DOMAINS:
-        il, idl, js = (_value(e.table, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
-        ok &= il < idl < js
-        parts.append(f"{d} {il:.1f} < {idl:.1f} < {js:.1f}")
-    return bool(ok), "; ".join(parts)
+        cis = _step_intervals(e.table, d)
+        others = [v for a, v in cis.items() if a != "JSAL" and np.isfinite(v)]
+        jsal = cis["JSAL"]
+        if not np.isfinite(jsal):
+            leads.append(float("nan"))
+        elif not others:
+            leads.append(float("inf"))  # JSAL's is the only interval there
+        else:
+            leads.append(jsal - max(others))
+    return _lowest(leads)
 
 
-def _jsal_unstable(e: Evidence) -> tuple[bool, str]:
-    parts, ok = [], True
+def _jsal_unstable(e: Evidence) -> str:
+    parts = []
     for d in SMALL_DOMAINS:
-        cis = {a: _value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+        cis = _step_intervals(e.table, d)
         top = max(cis, key=lambda a: -np.inf if not np.isfinite(cis[a]) else cis[a])
-        ok &= top == "JSAL"
         parts.append(f"{d} widest: {top} ({cis[top]:.2f})")
-    return bool(ok), "; ".join(parts)
+    return "; ".join(parts)
 
 
-def _il_good_large(e: Evidence) -> tuple[bool, str]:
-    doms = ("MIT", "CIT", "SUNY", "CMU")
-    r = {d: _value(e.table, d, "IL", "reward") for d in doms}
-    return all(v > 15 for v in r.values()), "; ".join(f"{d} {v:.2f}" for d, v in r.items())
+def _il_lowest_large(e: Evidence) -> float:
+    return _lowest([_value(e.table, d, "IL", "reward") for d in IL_GOOD_MAPS])
 
 
-def _dependence_at_conflicts(e: Evidence) -> tuple[bool, str]:
+def _il_good_large(e: Evidence) -> str:
+    return "; ".join(f"{d} {_value(e.table, d, 'IL', 'reward'):.2f}" for d in IL_GOOD_MAPS)
+
+
+def _dependence(e: Evidence, d: str) -> pd.Series | None:
+    """Robot 1's 1 - xi per cell of map ``d`` (None without IDL degrees)."""
     xi = e.degrees
     if xi.empty:
-        return False, "no IDL degrees"
-    parts, ok = [], True
+        return None
+    g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
+    if g.empty:
+        return None
+    return 1.0 - g.set_index("cell")["independent_degree"]
+
+
+def _inside_outside(e: Evidence, d: str) -> tuple[float, float] | None:
+    dep = _dependence(e, d)
+    if dep is None:
+        return None
+    cells = conflict_cells(d, e.where)
+    return float(dep.loc[cells].mean()), float(dep.drop(index=cells).mean())
+
+
+def _conflict_lead(e: Evidence) -> float:
+    pairs = [_inside_outside(e, d) for d in SMALL_DOMAINS]
+    if any(p is None for p in pairs):
+        return float("nan")
+    return _lowest([p[0] - p[1] for p in pairs if p is not None])
+
+
+def _dependence_at_conflicts(e: Evidence) -> str:
+    parts = []
     for d in SMALL_DOMAINS:
-        g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
-        if g.empty:
-            return False, "no IDL degrees"
-        dep = 1.0 - g.set_index("cell")["independent_degree"]
-        cells = conflict_cells(d, e.where)
-        inside, outside = dep.loc[cells].mean(), dep.drop(index=cells).mean()
-        ok &= inside > outside
-        parts.append(f"{d} {inside:.2f} vs {outside:.2f}")
-    return bool(ok), "; ".join(parts)
+        p = _inside_outside(e, d)
+        if p is None:
+            return "no IDL degrees"
+        parts.append(f"{d} {p[0]:.2f} vs {p[1]:.2f}")
+    return "; ".join(parts)
 
 
-def _dependence_lower_tr(e: Evidence) -> tuple[bool, str]:
-    xi = e.degrees
-    if xi.empty:
-        return False, "no IDL degrees"
+def _mean_dependence(e: Evidence) -> dict[str, float] | None:
     m = {}
     for d in SMALL_DOMAINS:
-        g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
-        if g.empty:
-            return False, "no IDL degrees"
-        m[d] = float((1.0 - g["independent_degree"]).mean())
-    return m["TR"] < min(m["HG"], m["TTG"]), "; ".join(f"{d} {v:.3f}" for d, v in m.items())
+        dep = _dependence(e, d)
+        if dep is None:
+            return None
+        m[d] = float(dep.mean())
+    return m
+
+
+def _tr_lead(e: Evidence) -> float:
+    m = _mean_dependence(e)
+    if m is None:
+        return float("nan")
+    return _lowest([m["HG"], m["TTG"]]) - m["TR"]
+
+
+def _dependence_lower_tr(e: Evidence) -> str:
+    m = _mean_dependence(e)
+    if m is None:
+        return "no IDL degrees"
+    return "; ".join(f"{d} {v:.3f}" for d, v in m.items())
 
 
 # ..................................................................... why a claim fares as it does
@@ -310,7 +505,11 @@ def _cause(t: pd.DataFrame, d: str, worse: str, better: str) -> str:
 def _why_idl_beats_il(e: Evidence) -> str:
     t = e.table
     doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY"]
-    bad = [d for d in doms if not _value(t, d, "IDL", "reward") > _value(t, d, "IL", "reward")]
+    bad = [
+        d
+        for d in doms
+        if not IDL_BEATS_IL.holds(_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward"))
+    ]
     if not bad:
         gain = min(_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms)
         return f"IDL ahead on all {len(doms)} maps (smallest margin {gain:.2f})"
@@ -325,8 +524,8 @@ def _why_idl_near_jsal(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         gap = _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward")
         dc = _value(t, d, "IDL", "collision_fraction") - _value(t, d, "JSAL", "collision_fraction")
-        if abs(gap) <= 1.0:
-            parts.append(f"{d}: within 1 ({gap:+.2f})")
+        if NEAR.holds(abs(gap)):
+            parts.append(f"{d}: within {NEAR.value:g} ({gap:+.2f})")
         elif COLLISION_COST * dc >= 0.7 * gap:
             parts.append(
                 f"{d}: gap {gap:+.2f}, of which extra collisions {COLLISION_COST * dc:+.2f}"
@@ -345,7 +544,7 @@ def _why_idl_beats_cl(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "reward")
         best = max(("CL1", "CL2"), key=lambda x: _value(t, d, x, "reward"))
-        if not a > _value(t, d, best, "reward"):
+        if not IDL_BEATS_CL.holds(a - _value(t, d, best, "reward")):
             parts.append(_cause(t, d, "IDL", best))
     return _fmt_list(parts, "IDL ahead of both CL rows on HG, TTG and TR")
 
@@ -357,7 +556,7 @@ def _why_idl_fewer_collisions(e: Evidence) -> str:
         a = _value(t, d, "IDL", "collision_fraction")
         others = {x: _value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")}
         low = min(others, key=lambda x: others[x])
-        if a > others[low]:
+        if not FEWER_COLLISIONS.holds(others[low] - a):
             parts.append(f"{d}: {low} {others[low]:.3f} < IDL {a:.3f}")
     return _fmt_list(parts, "IDL collides least of IL, CL1, CL2 on HG, TTG and TR")
 
@@ -366,7 +565,7 @@ def _why_jsal_cmu(e: Evidence) -> str:
     t = e.table
     q = _value(t, "CMU", "JSAL", "q_values")
     js, il = _value(t, "CMU", "JSAL", "reward"), _value(t, "CMU", "IL", "reward")
-    if js < il - 5.0:
+    if CMU_GAP.holds(il - js):
         return (
             f"{q:,.0f} joint Q values are not learnt in 10,000 episodes: JSAL's Step "
             f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
@@ -403,9 +602,9 @@ def _why_idl_q_share(e: Evidence) -> str:
     t = e.table
     doms = SMALL_DOMAINS + LARGE_DOMAINS
     share = _q_share(t)
-    bad = [d for d in doms if share[d] >= 0.05]
+    bad = [d for d in doms if not Q_SHARE.holds(share[d])]
     if not bad:
-        return "IDL's share of JSAL's Q values stays below 5% on all nine maps"
+        return f"IDL's share of JSAL's Q values stays below {Q_SHARE.value:.0%} on all nine maps"
     paper = paper_tables()
     added = [_value(paper, d, "IDL", "states") - _value(paper, d, "IL", "states") for d in doms]
     return (
@@ -423,7 +622,7 @@ def _why_idl_q_below_cl(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         a = _value(t, d, "IDL", "q_values")
         b = min(_value(t, d, "CL1", "q_values"), _value(t, d, "CL2", "q_values"))
-        if not a < b:
+        if not BELOW_CL.holds(b - a):
             parts.append(f"{d}: {_idl_joint_states(t, d):.1f} joint states per robot")
     if not parts:
         return "IDL's Q table is the smaller one on HG, TTG and TR"
@@ -436,9 +635,9 @@ def _why_step_order(e: Evidence) -> str:
     paper = paper_tables()
     for d in SMALL_DOMAINS:
         il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
-        if not il < idl:
+        if not STEP_ORDER.holds(idl - il):
             parts.append(f"{d}: IL's {il:.1f} > IDL's {idl:.1f}")
-        if not idl < js:
+        if not STEP_ORDER.holds(js - idl):
             parts.append(f"{d}: JSAL's {js:.1f} < IDL's {idl:.1f}")
     js_ratio = [
         _value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS
@@ -459,10 +658,9 @@ def _why_jsal_unstable(e: Evidence) -> str:
 
 def _why_il_good_large(e: Evidence) -> str:
     t = e.table
-    doms = ("MIT", "CIT", "SUNY", "CMU")
-    bad = [d for d in doms if not _value(t, d, "IL", "reward") > 15]
+    bad = [d for d in IL_GOOD_MAPS if not IL_GOOD.holds(_value(t, d, "IL", "reward"))]
     if not bad:
-        return "IL above 15 on all four maps"
+        return f"IL above {IL_GOOD.value:g} on all four maps"
     return "; ".join(
         f"{d}: IL reward {_value(t, d, 'IL', 'reward'):.2f} with collisions "
         f"{_value(t, d, 'IL', 'collision_fraction'):.3f}: not collisions but robots "
@@ -506,6 +704,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL outperforms IL",
         "V-B, summary",
         "IDL reward > IL reward on every map but SUNY",
+        "smallest IDL - IL reward, every map but SUNY",
+        _idl_minus_il,
+        IDL_BEATS_IL,
         _idl_beats_il,
         _why_idl_beats_il,
     ),
@@ -514,6 +715,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL comes near JSAL in the small domains",
         "V-B, Table II",
         "|JSAL - IDL| reward <= 1 on HG, TTG, TR",
+        "largest |JSAL - IDL| reward gap, small maps",
+        _largest_jsal_gap,
+        NEAR,
         _idl_near_jsal,
         _why_idl_near_jsal,
     ),
@@ -522,6 +726,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL performs better than CL",
         "V-B, Table II",
         "IDL reward > max(CL1, CL2) on HG, TTG, TR",
+        "smallest IDL - best CL reward, small maps",
+        _idl_over_cl,
+        IDL_BEATS_CL,
         _idl_beats_cl,
         _why_idl_beats_cl,
     ),
@@ -530,6 +737,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL collides less than CL and IL",
         "V-B, Table II",
         "IDL collision <= min(IL, CL1, CL2) on HG, TTG, TR",
+        "smallest min(IL, CL1, CL2) - IDL collision fraction, small maps",
+        _collision_lead,
+        FEWER_COLLISIONS,
         _idl_fewer_collisions,
         _why_idl_fewer_collisions,
     ),
@@ -538,6 +748,9 @@ CLAIMS: tuple[Claim, ...] = (
         "JSAL degrades in CMU",
         "V-B, Table III, Fig. 5(d)",
         "CMU: JSAL reward < IL reward - 5",
+        "IL - JSAL reward on CMU",
+        _cmu_gap,
+        CMU_GAP,
         _jsal_cmu,
         _why_jsal_cmu,
     ),
@@ -546,6 +759,9 @@ CLAIMS: tuple[Claim, ...] = (
         "JSAL's performance decreases as the state-action space grows",
         "V-B, Table III",
         "Spearman correlation of JSAL's Q values and reward over the nine maps < 0",
+        "Spearman rho of JSAL's Q values and reward, nine maps",
+        _jsal_rho,
+        SIZE_TREND,
         _jsal_size,
         _why_jsal_size,
     ),
@@ -554,6 +770,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL needs far fewer Q values than JSAL",
         "V-B, Tables II and III",
         "IDL Q values < 5% of JSAL's on every map",
+        "largest share of JSAL's Q values that IDL keeps",
+        _largest_q_share,
+        Q_SHARE,
         _idl_q_share,
         _why_idl_q_share,
     ),
@@ -562,6 +781,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IDL needs fewer Q values than CL",
         "V-B, Table II",
         "IDL Q values < min(CL1, CL2) on HG, TTG, TR",
+        "smallest min(CL1, CL2) - IDL Q values, small maps",
+        _q_below_cl,
+        BELOW_CL,
         _idl_q_below_cl,
         _why_idl_q_below_cl,
     ),
@@ -570,6 +792,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IL takes the shortest paths, JSAL the longest detours, IDL in between",
         "V-B, Table II",
         "Step: IL < IDL < JSAL on HG, TTG, TR",
+        "smallest of IDL - IL and JSAL - IDL Step, small maps",
+        _step_gap,
+        STEP_ORDER,
         _step_order,
         _why_step_order,
     ),
@@ -578,6 +803,9 @@ CLAIMS: tuple[Claim, ...] = (
         "JSAL is the most unstable approach",
         "V-B, Table II",
         "JSAL has the widest Step interval on HG, TTG, TR",
+        "smallest JSAL - widest other Step interval, small maps",
+        _jsal_interval_lead,
+        UNSTABLE,
         _jsal_unstable,
         _why_jsal_unstable,
     ),
@@ -586,6 +814,9 @@ CLAIMS: tuple[Claim, ...] = (
         "IL already does well in MIT, CIT, SUNY and CMU",
         "V-B, Table III",
         "IL reward > 15 on those maps",
+        "lowest IL reward on MIT, CIT, SUNY, CMU",
+        _il_lowest_large,
+        IL_GOOD,
         _il_good_large,
         _why_il_good_large,
     ),
@@ -595,6 +826,9 @@ CLAIMS: tuple[Claim, ...] = (
         "V-B, Fig. 7",
         "robot 1's mean 1 - xi on the cells both robots' shortest paths share > elsewhere, "
         "HG, TTG, TR",
+        "smallest mean 1 - xi on the shared cells minus elsewhere, small maps",
+        _conflict_lead,
+        AT_CONFLICTS,
         _dependence_at_conflicts,
         _why_dependence_at_conflicts,
         needs_degrees=True,
@@ -604,6 +838,9 @@ CLAIMS: tuple[Claim, ...] = (
         "Dependence is lower in TR than in HG and TTG",
         "V-B, Fig. 7",
         "robot 1's mean 1 - xi over the map: TR < HG and TR < TTG",
+        "min(HG, TTG) - TR mean 1 - xi",
+        _tr_lead,
+        LOWER_TR,
         _dependence_lower_tr,
         _why_dependence_lower_tr,
         needs_degrees=True,

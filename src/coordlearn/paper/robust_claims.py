@@ -23,7 +23,7 @@ Only readings with all 45 cells are judged (a reading that misses one cell is le
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +35,7 @@ from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.experiment.sweep import cell_degrees, read_summary
 from coordlearn.learners import approach_names
-from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value
+from coordlearn.paper.compare import CLAIMS, Claim, Evidence, get_claim
 
 #: The columns of Tables II and III that a reading's range is given for.
 TABLE_COLUMNS = ("reward", "collision_fraction", "steps", "states", "q_values")
@@ -190,59 +190,38 @@ def table_ranges(
 
 @dataclass(frozen=True)
 class Margin:
-    """A headline claim as a number per reading: ``value`` of the evidence, and the claim
-    holds when it is above (``above=True``) or below the ``threshold``."""
+    """A headline claim as a number per reading: the claim's own margin and threshold
+    (:class:`compare.Claim`), so that a reading's margin and its verdict always agree."""
 
-    claim: str
-    label: str
-    value: Callable[[Evidence], float]
-    threshold: float
-    above: bool
+    source: Claim
+
+    @property
+    def claim(self) -> str:
+        return self.source.key
+
+    @property
+    def label(self) -> str:
+        return self.source.label
+
+    @property
+    def threshold(self) -> float:
+        return self.source.threshold.value
+
+    @property
+    def rule(self) -> str:
+        """The claim holds when its margin is ``rule threshold`` (``> 0``, ``< 0.05``)."""
+        return str(self.source.threshold)
+
+    def value(self, e: Evidence) -> float:
+        return float(self.source.margin(e))
+
+    def holds(self, value: float) -> bool:
+        return self.source.threshold.holds(value)
 
 
-def _largest_jsal_gap(e: Evidence) -> float:
-    return max(
-        abs(_value(e.table, d, "JSAL", "reward") - _value(e.table, d, "IDL", "reward"))
-        for d in SMALL_DOMAINS
-    )
-
-
-def _idl_over_cl(e: Evidence) -> float:
-    return min(
-        _value(e.table, d, "IDL", "reward")
-        - max(_value(e.table, d, "CL1", "reward"), _value(e.table, d, "CL2", "reward"))
-        for d in SMALL_DOMAINS
-    )
-
-
-def _largest_q_share(e: Evidence) -> float:
-    return max(_q_share(e.table).values())
-
-
-#: The three headline claims of the issue as margins (the criterion of each claim in
-#: :data:`compare.CLAIMS`, kept as the number it compares).
-MARGINS: tuple[Margin, ...] = (
-    Margin(
-        "idl_near_jsal",
-        "largest |JSAL - IDL| reward gap, small maps",
-        _largest_jsal_gap,
-        1.0,
-        above=False,
-    ),
-    Margin(
-        "idl_beats_cl",
-        "smallest IDL - best CL reward, small maps",
-        _idl_over_cl,
-        0.0,
-        above=True,
-    ),
-    Margin(
-        "idl_q_share",
-        "largest share of JSAL's Q values that IDL keeps",
-        _largest_q_share,
-        0.05,
-        above=False,
-    ),
+#: The three headline claims of the issue as margins.
+MARGINS: tuple[Margin, ...] = tuple(
+    Margin(get_claim(key)) for key in ("idl_near_jsal", "idl_beats_cl", "idl_q_share")
 )
 
 
@@ -251,15 +230,14 @@ def margins(found: Mapping[str, Evidence], names: Mapping[str, str]) -> pd.DataF
     rows = []
     for rid, e in found.items():
         for m in MARGINS:
-            v = float(m.value(e))
-            holds = v > m.threshold if m.above else v <= m.threshold
+            v = m.value(e)
             rows.append(
                 {
                     "reading_id": rid,
                     "name": names.get(rid, rid),
                     "claim": m.claim,
                     "value": v,
-                    "holds": holds,
+                    "holds": m.holds(v),
                 }
             )
     return pd.DataFrame(rows)

@@ -9,6 +9,7 @@ says how far each single change moves the fit from the base reading.
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 from pathlib import Path
 from typing import NamedTuple
 
@@ -165,7 +166,7 @@ def margin_summary(claims: SweepClaims) -> pd.DataFrame:
         rows.append(
             {
                 "claim": m.claim,
-                "holds if": f"{'>' if m.above else '<='} {m.threshold:g}",
+                "holds if": m.rule,
                 "lowest": float(g["value"].min()),
                 "highest": float(g["value"].max()),
                 "share": float(g["holds"].mean()),
@@ -293,7 +294,23 @@ def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
 
 #: A claim is *robust* when it holds under at least this share of the plausible readings,
 #: and *fails throughout* when under at most 1 - this share (a rule of this reproduction).
-ROBUST = 0.9
+#: A fraction, compared with the fraction of whole counts: in floats 1 - 0.9 is
+#: 0.09999999999999998, so 3 of 30 readings (0.1) was not "at most 10%" while 27 of 30 was
+#: "at least 90%".
+ROBUST = Fraction(9, 10)
+
+
+def robust_verdict(holds: int, readings: int) -> str:
+    """``robust``, ``fails throughout`` or ``hinges on a guess`` for a claim that holds under
+    ``holds`` of ``readings`` readings (:data:`ROBUST`, in exact fractions)."""
+    if readings < 1:
+        raise ValueError(f"a verdict needs at least one reading, got {readings}")
+    share = Fraction(int(holds), int(readings))
+    if share >= ROBUST:
+        return "robust"
+    if share <= 1 - ROBUST:
+        return "fails throughout"
+    return "hinges on a guess"
 
 
 def _settle(factor: str) -> str:
@@ -311,19 +328,20 @@ def _settle(factor: str) -> str:
 
 def conclusion(judged: SweepClaims) -> pd.DataFrame:
     """Per claim, in plain words: its robust share, whether it is robust, fails throughout
-    or hinges on a guess (:data:`ROBUST`), and what evidence would settle it."""
+    or hinges on a guess (:func:`robust_verdict`), and what evidence would settle it."""
     table = hinges(judged)
+    counts = robust_claims.robust_shares(judged.verdicts).set_index("claim")
     rows = []
     for _, r in table.iterrows():
         share = float(r["share"])
         factor = str(r.get("hinges most on", "nothing"))
-        if share >= ROBUST:
-            word, settle = "robust", "nothing more: it holds across the readings"
-        elif share <= 1 - ROBUST:
-            word = "fails throughout"
+        c = counts.loc[r["claim"]]
+        word = robust_verdict(int(c["holds"]), int(c["readings"]))
+        if word == "robust":
+            settle = "nothing more: it holds across the readings"
+        elif word == "fails throughout":
             settle = "not the open points we vary: the authors' code, or rules the text omits"
         else:
-            word = "hinges on a guess"
             settle = _settle(factor)
         rows.append(
             {
@@ -473,6 +491,7 @@ FAILS_COLOR = "#bbbbbb"
 __all__ = [
     "SweepClaims",
     "ROBUST",
+    "robust_verdict",
     "changes_from",
     "claim_table",
     "conclusion",
