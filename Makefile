@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 JOBS   ?= 2
 
-.PHONY: book test lint reproduce notebooks lab clean
+.PHONY: book test lint mutation mutmut reproduce notebooks lab clean
 
 $(BIN)/.installed: pyproject.toml requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -40,8 +40,23 @@ lint: $(BIN)/.installed
 	$(BIN)/mypy
 
 # Unit tests, the committed notebooks re-executed and compared (nbval), the pairing check.
+# The browser test needs Chromium: installed first where it is missing and apt-get can (as
+# root), else one line says what to do (scripts/ensure_chromium.py).
 test: $(BIN)/.installed
+	$(BIN)/python scripts/ensure_chromium.py
 	$(BIN)/python -m pytest tests --nbval notebooks
+
+# The hand list of meaningful changes to the learners' updates and the claims, each in a
+# temporary copy: every one must make a test fail (scripts/mutation_check.py; CI runs it).
+mutation: $(BIN)/.installed
+	$(BIN)/python scripts/mutation_check.py
+
+# mutmut on the pure-Python modules ([tool.mutmut] in pyproject.toml) and its kill rate: the
+# full check, about an hour on two cores (not run by CI).
+mutmut: $(BIN)/.installed
+	rm -rf mutants
+	COORDLEARN_DATA=$(CURDIR)/data $(BIN)/mutmut run --max-children $(JOBS) > mutants.log 2>&1 || true
+	$(BIN)/python scripts/mutmut_summary.py
 
 clean:
 	rm -rf _build

@@ -197,10 +197,19 @@ class Chromium:
 
     def open(self, url: str, timeout: float = 30.0) -> list[dict[str, Any]]:
         """Load ``url`` and wait for its load event; return the events of the load (network
-        requests, exceptions)."""
+        requests, exceptions).  The events that come later, while the page lives on, join
+        :meth:`page_events`."""
         self.events.clear()
         self.call("Page.navigate", url=url)
         self.wait_for_event("Page.loadEventFired", timeout)
+        return list(self.events)
+
+    def page_events(self) -> list[dict[str, Any]]:
+        """Every event since the last :meth:`open`, the load event aside: the page's whole
+        life so far, not only until its load event.  A round trip to the page first (its
+        reply comes after every event the page sent before it) brings in what is still on
+        the way: an error a script throws after the load, a request made by a late one."""
+        self.call("Runtime.evaluate", expression="0", returnByValue=True)
         return list(self.events)
 
     def evaluate(self, expression: str, timeout: float = 30.0) -> Any:
@@ -231,3 +240,9 @@ class Chromium:
         os.close(self._reply_read)
         self._log.close()
         shutil.rmtree(self._profile, ignore_errors=True)
+
+
+if __name__ == "__main__":  # ``python tests/browser.py``: the Chromium the test would use
+    found = find_chromium()
+    print(found or INSTALL_HINT)
+    sys.exit(0 if found else 1)

@@ -69,7 +69,7 @@ MEASURE_PAGE = r"""
   await Promise.race([
     Promise.all([...document.images].map((img) => img.complete ? null
       : new Promise((done) => { img.onload = img.onerror = done; }))),
-    new Promise((done) => setTimeout(done, 10000)),
+    new Promise((done) => setTimeout(done, IMAGE_WAIT_MS)),
   ]);
   const text = (el) => el.textContent.trim().replace(/\s+/g, " ").slice(0, 70);
   const visible = (el) => el.checkVisibility ? el.checkVisibility() : el.offsetParent !== null;
@@ -155,6 +155,18 @@ MEASURE_PAGE = r"""
 """
 
 
+#: Generous caps, not speed tests (the machine may be busy with other work): the book's build,
+#: the wait for a page's images (served from this machine: a missing one fails at once, so
+#: the cap only stops a hang) and the measurement of one page.
+BUILD_TIMEOUT = 3600
+IMAGE_WAIT_MS = 120_000
+MEASURE_TIMEOUT = 300
+
+
+def measure_page_script() -> str:
+    return MEASURE_PAGE.replace("IMAGE_WAIT_MS", str(IMAGE_WAIT_MS))
+
+
 @pytest.fixture(scope="module")
 def chromium() -> str:
     # Before the build, so that a missing browser fails at once and says what to do.
@@ -186,7 +198,7 @@ def html(tmp_path_factory: pytest.TempPathFactory, chromium: str) -> Path:
         env=env,
         capture_output=True,
         text=True,
-        timeout=900,
+        timeout=BUILD_TIMEOUT,
     )
     if build.returncode != 0:
         out = ANSI.sub("", build.stdout).splitlines()
@@ -233,22 +245,29 @@ def visit(html: Path, chromium: str) -> Site:
             if redirect:
                 site.redirects[page] = urljoin(server.url + page, redirect.group(1))
                 continue
-            events = browser.open(server.url + page)
-            report = browser.evaluate(MEASURE_PAGE, timeout=60)
+            browser.open(server.url + page)
+            report = browser.evaluate(measure_page_script(), timeout=MEASURE_TIMEOUT)
+            # the page's whole life: its load, its scripts (MathJax), the measurement
+            events = browser.page_events()
             report["requests"] = requests_of(events)
-            report["exceptions"] = [
-                details.get("exception", {}).get("description") or details.get("text", "")
-                for details in (
-                    e["params"]["exceptionDetails"]
-                    for e in events
-                    if e["method"] == "Runtime.exceptionThrown"
-                )
-            ]
+            report["exceptions"] = exceptions_of(events)
             site.pages[page] = report
     finally:
         browser.close()
         server.close()
     return site
+
+
+def exceptions_of(events: list[dict[str, Any]]) -> list[str]:
+    """The JavaScript errors among the events: uncaught exceptions and unhandled rejections."""
+    return [
+        details.get("exception", {}).get("description") or details.get("text", "")
+        for details in (
+            e["params"]["exceptionDetails"]
+            for e in events
+            if e["method"] == "Runtime.exceptionThrown"
+        )
+    ]
 
 
 def requests_of(events: list[dict[str, Any]]) -> list[dict[str, Any]]:

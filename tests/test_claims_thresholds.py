@@ -53,7 +53,8 @@ def base_table() -> pd.DataFrame:
                     }[a],
                     "collision_fraction": {"IDL": 0.25}.get(a, 0.5),
                     "steps": {"IL": 10.0, "IDL": 12.0, "JSAL": 14.0}.get(a, 11.0),
-                    "steps_ci95": 2.0 if a == "JSAL" else 1.0,
+                    # the widest other interval is IL's 1 (the others' differ)
+                    "steps_ci95": {"JSAL": 2.0, "IL": 1.0, "CL1": 0.5, "CL2": 0.75}.get(a, 0.25),
                     "q_values": {"JSAL": JSAL_Q[d], "IDL": JSAL_Q[d] / 100}.get(a, 1000.0),
                     "states": 100.0,
                 }
@@ -180,7 +181,7 @@ def _step_order(m: float) -> Evidence:
 
 def _jsal_unstable(m: float) -> Evidence:
     t = base_table()
-    put(t, "TR", "JSAL", "steps_ci95", 1.0 + m)  # the others' intervals are 1
+    put(t, "TR", "JSAL", "steps_ci95", 1.0 + m)  # the widest other, IL's, is 1
     return evidence(t)
 
 
@@ -326,6 +327,27 @@ def test_the_explanations_use_the_same_thresholds():
     )
     assert get_claim("idl_beats_cl").explain(_idl_beats_cl(0.0)).startswith("TR:")
     assert get_claim("idl_q_below_cl").explain(_idl_q_below_cl(0.0)).startswith("IDL adds")
+
+
+def test_idl_beats_il_leaves_suny_out():
+    """The paper: IDL does better everywhere "with the exception of domain SUNY where
+    coordination is not necessary at all"; so IDL below IL on SUNY does not fail the claim,
+    on any other map it does."""
+    claim = get_claim("idl_beats_il")
+    t = base_table()
+    put(t, "SUNY", "IDL", "reward", 17.0)  # IL 18
+    assert claim.holds(evidence(t)) and "SUNY" not in claim.numbers(evidence(t))
+    for d in ("CMU", "HG"):
+        t = base_table()
+        put(t, d, "IDL", "reward", 9.0)
+        assert not claim.holds(evidence(t)), d
+
+
+def test_jsals_interval_must_beat_the_widest_other():
+    t = base_table()
+    put(t, "HG", "JSAL", "steps_ci95", 0.9)  # wider than CL1's 0.5 and IDL's 0.25, not IL's 1
+    assert not get_claim("jsal_unstable").holds(evidence(t))
+    assert "HG widest: IL (1.00)" in get_claim("jsal_unstable").numbers(evidence(t))
 
 
 def test_decimal_equalities_count_as_equalities():

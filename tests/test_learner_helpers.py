@@ -152,3 +152,32 @@ def test_adjust_degrees_decays_every_trace_and_credits_the_trajectory():
     # traces unchanged (decay 1, no trajectory); psi += (0.25, 0.5, 0.5)
     np.testing.assert_array_equal(psi, [1.25, 2.0, 0.625])
     np.testing.assert_array_equal(xi, [1 - 1.25 / 2.0, 0.0, 1 - 0.625 / 2.0])
+
+
+# ------------------------------------------------------------------ CL's optimistic estimate
+
+
+def test_the_optimistic_estimate_reads_the_partners_other_cells_only():
+    """est(a_i) = the largest created joint entry with robot i at s_i and the partner in
+    another cell of C (the CL module's step 4): a joint state with both robots in s_i (created
+    by a collision that bootstraps from the cell moved into) is not a place the unobserved
+    partner can be, and entries not created yet are not read."""
+    from coordlearn.learners.cl import optimistic_row
+
+    n = 4
+    joint = np.zeros((n, n, 16))
+    created = np.zeros((n, n, 16), dtype=np.bool_)
+    members = np.array([0, 1, 2, 0])  # C = {0, 1, 2}, the first 3 entries
+    est = np.zeros(4)
+    joint[1, 2] = np.arange(16.0)  # robot 1 in 1, robot 2 in 2: a1 * 4 + a2
+    created[1, 2] = True
+    joint[1, 1] = 100.0  # both in cell 1: must not count
+    created[1, 1] = True
+    joint[1, 0] = 50.0  # not created: must not count
+    assert optimistic_row(0, 1, members, 3, joint, created, est)
+    np.testing.assert_array_equal(est, [3.0, 7.0, 11.0, 15.0])  # max over a2 of a1 * 4 + a2
+    # robot 2 in cell 2: its own part is a2, the entries (1, 2, a1 * 4 + a2), max over a1
+    assert optimistic_row(1, 2, members, 3, joint, created, est)
+    np.testing.assert_array_equal(est, [12.0, 13.0, 14.0, 15.0])
+    # nothing created with robot 1 in cell 0: no estimate (the robot falls back to Q_i)
+    assert not optimistic_row(0, 0, members, 3, joint, created, est)
