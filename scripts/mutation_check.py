@@ -30,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -419,41 +420,55 @@ def apply(where: Path, m: Mutation) -> None:
     path.write_text(text.replace(m.old, m.new), encoding="utf-8")
 
 
-def run_tests(where: Path, tests: tuple[str, ...], jit: bool) -> tuple[int, str]:
-    """Run pytest on ``tests`` inside the copy ``where``: its exit status and output tail."""
+def start_tests(where: Path, tests: tuple[str, ...], jit: bool) -> int:
+    """Start pytest on ``tests`` inside the copy ``where`` in a forked child; its pid.
+
+    The child writes its output to ``where/pytest.log``; its exit status is pytest's.
+    """
     # plain asserts (rewriting them costs seconds per copy), no gc.collect at the end
     args = [*tests, "-x", "-q", "-p", "no:cacheprovider", "--assert=plain"]
     args += ["-p", "no:unraisableexception", "-W", "ignore::RuntimeWarning"]
-    log = where / "pytest.log"
-    if jit:
-        env = dict(os.environ, PYTHONPATH=f"{where / 'src'}{os.pathsep}{where / 'tests'}")
-        env["NUMBA_CACHE_DIR"] = str(where / ".numba-cache")
-        env.pop("NUMBA_DISABLE_JIT", None)
-        with open(log, "w") as out:
-            code = subprocess.call(
-                [sys.executable, "-m", "pytest", *args],
-                cwd=where,
-                env=env,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-            )
-        return code, log.read_text(errors="replace")[-1500:]
     pid = os.fork()
-    if pid == 0:  # the child: the copy's coordlearn and tests, imported afresh
-        code = 3
-        try:
-            with open(log, "w") as out:
-                os.dup2(out.fileno(), 1)
-                os.dup2(out.fileno(), 2)
-                os.chdir(where)
-                sys.path[:0] = [str(where / "src"), str(where / "tests")]
-                import pytest
+    if pid:
+        return pid
+    code = 3  # the child
+    try:
+        with open(where / "pytest.log", "w") as out:
+            os.dup2(out.fileno(), 1)
+            os.dup2(out.fileno(), 2)
+        os.chdir(where)
+        if jit:  # a fresh interpreter, its own empty compile cache
+            env = dict(os.environ, PYTHONPATH=f"{where / 'src'}{os.pathsep}{where / 'tests'}")
+            env["NUMBA_CACHE_DIR"] = str(where / ".numba-cache")
+            env.pop("NUMBA_DISABLE_JIT", None)
+            os.execve(sys.executable, [sys.executable, "-m", "pytest", *args], env)
+        # the copy's coordlearn and tests, imported afresh
+        sys.path[:0] = [str(where / "src"), str(where / "tests")]
+        import pytest
 
-                code = int(pytest.main(args))
-        finally:
-            os._exit(code)
-    _, status = os.waitpid(pid, 0)
-    return os.waitstatus_to_exitcode(status), log.read_text(errors="replace")[-1500:]
+        code = int(pytest.main(args))
+    finally:
+        os._exit(code)
+
+
+def run_all(
+    work: list[tuple[Path, tuple[str, ...]]], jit: bool, jobs: int, done: Callable[[int, int], None]
+) -> None:
+    """Run each (copy, tests) of ``work``, at most ``jobs`` at once; ``done(index, status)``
+    is called as each one ends, in the order they end."""
+    pending = list(enumerate(work))
+    running: dict[int, int] = {}
+    while pending or running:
+        while pending and len(running) < jobs:
+            i, (where, tests) = pending.pop(0)
+            running[start_tests(where, tests, jit)] = i
+        pid, status = os.wait()
+        if pid in running:
+            done(running.pop(pid), os.waitstatus_to_exitcode(status))
+
+
+def log_tail(where: Path) -> str:
+    return (where / "pytest.log").read_text(errors="replace")[-1500:]
 
 
 #: What a test of the list imports; its third-party modules are imported once, in the parent.
@@ -490,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("names", nargs="*", help="run only the changes whose name starts so")
     ap.add_argument("--list", action="store_true", help="list the changes and stop")
     ap.add_argument("--jit", action="store_true", help="compile the loops (slow)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="changes checked at once")
     args = ap.parse_args(argv)
     chosen = [
         m for m in MUTATIONS if not args.names or any(m.name.startswith(n) for n in args.names)
@@ -511,33 +527,57 @@ def main(argv: list[str] | None = None) -> int:
     start = time.monotonic()
     survived, broken = [], []
     with tempfile.TemporaryDirectory(prefix="coordlearn-mutation-") as tmp:
+        # the unchanged copy must pass each selection of tests first (otherwise a "killed"
+        # change would mean nothing)
         base = Path(tmp) / "unchanged"
         base.mkdir()
         copy_repository(base)
-        baseline: dict[tuple[str, ...], int] = {}
-        for i, m in enumerate(chosen, 1):
-            if m.tests not in baseline:  # the unchanged copy must pass these tests first
-                baseline[m.tests], tail = run_tests(base, m.tests, args.jit)
-                if baseline[m.tests] != 0:
-                    print(f"the unchanged copy fails {' '.join(m.tests)}:\n{tail}", file=sys.stderr)
-                    return 1
+        selections = sorted({m.tests for m in chosen})
+        failing: list[tuple[str, ...]] = []
+
+        def baseline_done(i: int, code: int) -> None:
+            if code != 0:
+                failing.append(selections[i])
+
+        run_all([(base, t) for t in selections], args.jit, args.jobs, baseline_done)
+        if failing:
+            print(
+                f"the unchanged copy fails {' '.join(failing[0])}:\n{log_tail(base)}",
+                file=sys.stderr,
+            )
+            return 1
+        work: list[tuple[Path, tuple[str, ...]]] = []
+        applied: list[Mutation] = []
+        for m in chosen:
             where = Path(tmp) / m.name
             where.mkdir()
             copy_repository(where)
-            t0 = time.monotonic()
             try:
                 apply(where, m)
             except ValueError as exc:
                 broken.append(m.name)
-                print(f"[{i}/{len(chosen)}] {m.name}: STALE ({exc})", flush=True)
+                print(f"{m.name}: STALE ({exc})", flush=True)
                 continue
-            code, tail = run_tests(where, m.tests, args.jit)
+            work.append((where, m.tests))
+            applied.append(m)
+        began = time.monotonic()
+        finished = 0
+
+        def mutant_done(i: int, code: int) -> None:
+            nonlocal finished
+            finished += 1
+            m = applied[i]
             verdict = "killed" if code != 0 else "SURVIVED"
             if code == 0:
                 survived.append(m.name)
-            took = time.monotonic() - t0
-            print(f"[{i}/{len(chosen)}] {m.name}: {verdict} ({took:.0f} s) - {m.why}", flush=True)
-            shutil.rmtree(where, ignore_errors=True)
+            took = time.monotonic() - began
+            print(
+                f"[{finished}/{len(applied)}] {m.name}: {verdict} (at {took:.0f} s) - {m.why}",
+                flush=True,
+            )
+            shutil.rmtree(work[i][0], ignore_errors=True)
+
+        run_all(work, args.jit, args.jobs, mutant_done)
     killed = len(chosen) - len(survived) - len(broken)
     print(
         f"mutation check: {killed} of {len(chosen)} changes killed"

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import errno
 import os
+import queue
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -284,7 +286,10 @@ def test_two_commands_at_once(tmp_path):
 
 # A command line that says when it is ready to be interrupted: the parent once Python's
 # Ctrl-C handler is in place, each worker process once it starts a run (the compiled loop
-# follows at once, the compile cache being warm).
+# follows at once, the compile cache being warm).  A worker then repeats its run without
+# end, so that the command is always busy in the compiled loops when Ctrl-C comes: no run
+# of a real domain is reliably long (literal HG IL, once hours, now learns in seconds), and
+# a run of billions of episodes would need gigabytes for its curves.
 READY_RUN = """
 import signal, sys
 from coordlearn import cli
@@ -292,12 +297,15 @@ from coordlearn.experiment import protocol
 real = protocol.execute
 def announced(task):
     print("worker-running", flush=True)
-    return real(task)
+    while True:
+        real(task)
 protocol.execute = announced
 assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 print("handler-installed", flush=True)
 sys.exit(cli.main(sys.argv[1:]))
 """
+#: How long the handshake may take (a cold compile cache, a loaded machine).
+HANDSHAKE_LIMIT = 300.0
 #: How long Ctrl-C may take to stop the command.  The README promises about a second; on
 #: a loaded machine (two CPU-heavy jobs on two cores) the parent may wait for a core, so the
 #: limit is generous.  It still separates stopping at once from waiting for the runs: each
@@ -308,7 +316,7 @@ CTRL_C_LIMIT = 15.0
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
     out = tmp_path / "slow"
-    # literal HG IL wanders to the step cap: each run of 5 million episodes takes an hour
+    # each worker repeats its run until it is stopped (READY_RUN)
     child = subprocess.Popen(
         [
             sys.executable,
@@ -324,7 +332,7 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
             "--runs",
             "2",
             "--episodes",
-            "5000000",
+            "200000",
             "--jobs",
             jobs,
             "--out",
@@ -341,11 +349,7 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
     try:
         # the handshake instead of a sleep: wait until the handler is installed and every
         # worker (one per run, at most --jobs) has started its run
-        lines = [child.stdout.readline().strip()]
-        while lines.count("worker-running") < min(int(jobs), 2):
-            line = child.stdout.readline()
-            assert line, f"the command ended before its runs started: {child.stderr.read()}"
-            lines.append(line.strip())
+        lines = _read_until(child, "worker-running", min(int(jobs), 2))
         assert lines[0] == "handler-installed", lines
         start = time.monotonic()
         child.send_signal(signal.SIGINT)
@@ -359,6 +363,40 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
     assert elapsed < CTRL_C_LIMIT, f"took {elapsed:.1f} s to stop"
     assert err.strip().splitlines()[-1] == f"coordlearn: interrupted; {out} is as it was"
     assert not out.exists()
+
+
+def _read_until(child: subprocess.Popen[str], line: str, count: int) -> list[str]:
+    """The child's stdout lines until ``line`` has come ``count`` times (a bounded wait).
+
+    A thread reads, so that a child that never says ``line`` fails the test instead of
+    hanging it; it stops reading once the handshake is complete.
+    """
+    got: queue.Queue[str | None] = queue.Queue()
+    enough = threading.Event()
+
+    def read() -> None:
+        assert child.stdout is not None
+        while not enough.is_set():
+            text = child.stdout.readline()
+            got.put(text or None)
+            if not text:
+                return
+
+    threading.Thread(target=read, daemon=True).start()
+    deadline = time.monotonic() + HANDSHAKE_LIMIT
+    lines: list[str] = []
+    while lines.count(line) < count:
+        try:
+            text = got.get(timeout=max(deadline - time.monotonic(), 0.01))
+        except queue.Empty:
+            raise AssertionError(
+                f"no handshake after {HANDSHAKE_LIMIT:.0f} s; read {lines}"
+            ) from None
+        assert text is not None, f"the command ended before its runs started; read {lines}"
+        lines.append(text.strip())
+        if lines.count(line) == count:
+            enough.set()
+    return lines
 
 
 def _default_interrupts() -> None:
