@@ -101,6 +101,46 @@ def test_a_folder_of_the_older_layout_is_converted(stored, tmp_path, monkeypatch
     assert run_sweep(load_grid(grid), old, progress=False).ran == 0
 
 
+def test_cells_a_mended_bug_changes_are_dropped_and_run_again(stored, tmp_path, monkeypatch):
+    grid, old = stored
+    runs = read_runs(old / "runs.csv.gz")
+    runs.loc[runs["approach"] == "IL", "reward"] += 1.0  # the bug's numbers, now mended
+    write_csv_atomic(runs, old / "runs.csv.gz")
+    # a carry that checks every cell refuses (the IL cells differ) ...
+    with pytest.raises(CarryError, match="other numbers"):
+        carry.carry(load_grid(grid), old, check=8)
+    # ... one told that the fix changes IL under step_cap 250 carries the rest only
+    rerun = [carry.Rerun.parse("IL:step_cap=250")]
+    with pytest.raises(CarryError, match="other numbers"):  # IL at 500 differs too
+        carry.carry(load_grid(grid), old, check=8, rerun=rerun)
+    rerun.append(carry.Rerun.parse("il:environment.step_cap=500"))
+    result = carry.carry(load_grid(grid), old, check=8, rerun=rerun)
+    assert (result.carried, result.dropped) == (4, 4) and not (old / "summary.csv").exists()
+    after = run_sweep(load_grid(grid), old, progress=False)
+    assert (after.ran, after.reused) == (4, 4)  # the dropped cells run again, nothing else
+    sweep_under(NEW, grid, tmp_path / "fresh", monkeypatch)
+    for name in FILES:
+        assert (old / name).read_bytes() == (tmp_path / "fresh" / name).read_bytes(), name
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [
+        ("IL", "APPROACH:FIELD=VALUE"),
+        ("IL:", "APPROACH:FIELD=VALUE"),
+        ("IL:step_cap", "APPROACH:FIELD=VALUE"),
+        ("XX:step_cap=250", "unknown approach"),
+        ("IL:colour=red", "unknown open point"),
+        ("IL:step_cap=-3", "step_cap"),
+    ],
+)
+def test_a_bad_rerun_is_one_line_and_status_2(stored, capsys, text, problem):
+    grid, old = stored
+    assert carry.main([str(grid), "--out", str(old), "--rerun", text]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("coordlearn: ") and problem in err and err.count("\n") == 1, err
+
+
 def test_numbers_that_the_new_code_does_not_give_are_not_carried(stored):
     grid, old = stored
     runs = read_runs(old / "runs.csv.gz")

@@ -175,30 +175,26 @@ def test_jsal_matches_its_oracle(name, case):
     close(result.tables.q, ref.q)
 
 
-# Two departures of the compiled JSAL from its stated ``jsal_arrived = fixed`` rule ("the
-# arrived robot's part is fixed to the first action"), found by this oracle and left to the
-# lead (a fix changes stored sweep numbers): strict, so that a fix fails loudly here until
-# the marks are removed.
+# The two cases in which the compiled JSAL once departed from its stated ``jsal_arrived =
+# fixed`` rule ("the arrived robot's part is fixed to the first action"), found by this
+# oracle and mended (the affected stored cells were run again): each must match.
 JSAL_FIXED_ISSUES = {
     "fixed-joint": (
         DYNAMICS["identified"].replace(jsal_arrived="fixed", jsal_exploration="joint"),
-        "jsal_loop explores jointly with randint(16) whatever the arrived robot: the arrived "
-        "part is not held at 0, and the update goes to an entry the policy never reads",
+        "joint exploration holds the arrived robot's part at 0 (it drew randint(16) and "
+        "updated an entry the policy never reads)",
     ),
     "fixed-lambda": (
         DYNAMICS["identified"].replace(jsal_arrived="fixed", baseline_trace=True),
-        "jsal_loop's Watkins cut compares the chosen entry with the maximum over all 16 joint "
-        "actions, not over the 4 the fixed policy chooses from: greedy choices cut the traces",
+        "the Watkins cut compares with the maximum over the four joint actions the fixed "
+        "policy chooses from (it compared with all 16, so greedy choices cut the traces)",
     ),
 }
 
 
 @pytest.mark.parametrize(
     "case",
-    [
-        pytest.param(case, marks=pytest.mark.xfail(strict=True, reason=why))
-        for case, (_, why) in JSAL_FIXED_ISSUES.items()
-    ],
+    [pytest.param(case, id=case) for case in JSAL_FIXED_ISSUES],
 )
 def test_jsal_holds_the_arrived_robots_part_under_fixed(case):
     cfg = JSAL_FIXED_ISSUES[case][0]

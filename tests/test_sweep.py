@@ -22,6 +22,7 @@ from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
 from coordlearn.experiment.readings import IDENTIFIED, reading_from_row
 from coordlearn.experiment.run_keys import SweepError, reading_id, run_key
+from coordlearn.experiment.run_store import read_runs
 from coordlearn.experiment.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -464,6 +465,26 @@ def test_an_extended_grid_runs_only_its_new_cells(one_go, small_grid, tmp_path):
     bigger = run_sweep(small_grid, out, progress=False)
     assert (bigger.reused, bigger.executed) == (2, 6)
     same_files(one_go[0], out)
+
+
+def test_prune_drops_the_cells_a_smaller_grid_no_longer_names(one_go, small_grid, tmp_path):
+    out = tmp_path / "out"
+    text = SMALL.replace('approaches = ["IL", "JSAL"]', 'approaches = ["IL", "IDL"]')
+    run_sweep(load_grid(write(tmp_path, text, "with-idl.toml")), out, progress=False)
+    smaller = load_grid(write(tmp_path, SMALL.replace("[250, 1000]", "[1000]"), "small.toml"))
+    kept = run_sweep(smaller, out, progress=False)  # by default the other cells stay
+    assert kept.executed == 3 and read_runs(out / "runs.csv.gz")["run_key"].nunique() == 5
+    pruned = run_sweep(smaller, out, progress=False, prune=True)
+    assert pruned.executed == 0
+    keys = set(read_runs(out / "runs.csv.gz")["run_key"])
+    assert keys == set(pruned.summary["run_key"]) and len(keys) == 2  # IL and JSAL at 1000
+    assert not (out / "degrees.csv.gz").exists()  # IDL's cells went with their degrees
+    # the pruned folder is the one a sweep of the smaller grid alone writes
+    alone = tmp_path / "alone"
+    run_sweep(smaller, alone, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in alone.iterdir())
+    for name in ("runs.csv.gz", "summary.csv", "readings.csv"):
+        assert (out / name).read_bytes() == (alone / name).read_bytes(), name
 
 
 def test_readings_that_differ_only_in_idl_options_or_the_metric_share_runs(tmp_path):

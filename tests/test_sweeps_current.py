@@ -50,8 +50,8 @@ def test_a_committed_sweep_holds_only_current_runs(grid_file):
     stale = stored - keys
     assert not stale, (
         f"{len(stale)} of {len(stored)} stored cells of {grid_file.name} are not the "
-        f"grid's cells; rerun: coordlearn sweep data/sweep/{grid_file.name} "
-        f"--out data/sweep/{grid_file.stem} --jobs 2"
+        f"grid's cells; drop them: coordlearn sweep data/sweep/{grid_file.name} "
+        f"--out data/sweep/{grid_file.stem} --jobs 2 --prune"
     )
     if (folder / "summary.csv").exists():  # a finished sweep: every cell
         assert keys <= stored, f"{len(keys - stored)} cells of {grid_file.name} missing"

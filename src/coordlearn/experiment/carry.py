@@ -15,6 +15,10 @@ version:
 3. ``code_version.csv`` names the new version (one small file: the run keys do not hash the
    code, so no stored row changes).
 
+A code change known to change some cells' numbers (a mended bug) names them with ``--rerun
+APPROACH:FIELD=VALUE[,...]`` (repeatable): those cells are dropped from the store instead of
+checked and carried, and the next ``coordlearn sweep`` runs them again.
+
 A folder of the older layout (plain ``runs.csv`` and ``degrees.csv``, whose run keys hashed
 the code version too) is converted on the way: after the same checks its rows are written to
 ``runs.csv.gz`` and ``degrees.csv.gz`` under today's keys, ``summary.csv``'s ``run_key``
@@ -42,6 +46,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -49,6 +54,7 @@ import pandas as pd
 from coordlearn.experiment.grid_file import Grid, load_grid
 from coordlearn.experiment.output import OutputError, writer_lock
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
+from coordlearn.experiment.readings import LITERAL, Reading, resolve
 from coordlearn.experiment.reporting import csv_text, write_csv_atomic
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
@@ -71,6 +77,7 @@ from coordlearn.experiment.run_store import (
     read_summary,
     run_rows,
 )
+from coordlearn.learners import get_spec
 
 #: Cells per approach run again by default before any key is renamed.
 CHECK_CELLS = 2
@@ -86,7 +93,8 @@ class CarryError(ValueError):
 class CarryResult:
     """What :func:`carry` did: the stored runs' version, the cells carried, the cells already
     at the current version, the cells run again (as ``reading id, domain, approach``), the
-    files written, and whether the folder was converted from the older layout."""
+    files written, whether the folder was converted from the older layout, and the cells
+    dropped for the sweep to run again (``--rerun``)."""
 
     old: str
     carried: int
@@ -94,6 +102,7 @@ class CarryResult:
     checked: tuple[str, ...]
     paths: tuple[Path, ...]
     converted: bool = False
+    dropped: int = 0
 
 
 def key_map(grid: Grid, old: str | None = None) -> dict[str, tuple[str, int, str, str]]:
@@ -131,12 +140,50 @@ def _same_text(
     return csv_text(fresh[list(columns)]) == csv_text(mine)
 
 
+@dataclass(frozen=True)
+class Rerun:
+    """Cells that a code change is known to change (a mended bug): those of ``approach``
+    whose reading has every value of ``values`` (open point -> value).  They are dropped
+    from the store instead of carried, and the sweep runs them again."""
+
+    approach: str
+    values: tuple[tuple[str, Any], ...]
+
+    @classmethod
+    def parse(cls, text: str) -> Rerun:
+        """``APPROACH:FIELD=VALUE[,FIELD=VALUE...]``, e.g. ``JSAL:jsal_arrived=fixed``."""
+        approach, sep, rest = text.partition(":")
+        pairs = [part.partition("=") for part in rest.split(",") if part.strip()]
+        if not sep or not approach.strip() or not pairs or any(not eq for _, eq, _ in pairs):
+            raise CarryError(f"--rerun takes APPROACH:FIELD=VALUE[,FIELD=VALUE...], got {text!r}")
+        try:
+            name = get_spec(approach.strip()).name
+            values = []
+            for key, _, value in pairs:
+                op = resolve(key.strip())
+                probe = LITERAL.replace(**{f"{op.group}.{op.name}": value.strip()})
+                values.append((f"{op.group}.{op.name}", probe.fields()[f"{op.group}.{op.name}"]))
+        except (KeyError, ValueError) as exc:
+            raise CarryError(f"--rerun {text!r}: {exc.args[0] if exc.args else exc}") from None
+        return cls(name, tuple(values))
+
+    def matches(self, reading: Reading, approach: str) -> bool:
+        fields = reading.fields()
+        return approach == self.approach and all(fields[k] == v for k, v in self.values)
+
+
 def carry(
-    grid: Grid, out: str | Path, old: str | None = None, check: int = CHECK_CELLS
+    grid: Grid,
+    out: str | Path,
+    old: str | None = None,
+    check: int = CHECK_CELLS,
+    rerun: Sequence[Rerun] = (),
 ) -> CarryResult:
     """Carry the runs stored in ``out`` from code version ``old`` (by default the one its
     ``code_version.csv`` names) to the current one, after running ``check`` cells per
     approach again (see the module's docstring); a folder of the older layout is converted.
+    The cells that a :class:`Rerun` names are dropped instead (with ``summary.csv``, which
+    no longer describes the store), for the sweep to run them again.
 
     Raises:
         CarryError: a stored cell that is not the grid's, a re-run cell whose numbers
@@ -169,8 +216,23 @@ def carry(
             f"grid's under code version {old}; nothing changed"
         )
     degrees = read_degrees(degrees_path) if degrees_path.exists() else None
+    readings = grid.readings()
+    dropped = {
+        k for k in stored if any(r.matches(readings[mapping[k][1]], mapping[k][3]) for r in rerun)
+    }
+    if dropped:
+        runs = runs[~runs["run_key"].isin(dropped)].reset_index(drop=True)
+        if degrees is not None:
+            degrees = degrees[~degrees["run_key"].isin(dropped)].reset_index(drop=True)
+        stored = [k for k in stored if k not in dropped]
     checked = [] if old == now else _check(grid, runs, degrees, mapping, check)
     paths: list[Path] = []
+    if dropped and not legacy:  # the store without the dropped cells (their runs go again)
+        if degrees is not None:
+            write_csv_atomic(degrees, degrees_path)
+            paths.append(degrees_path)
+        write_csv_atomic(runs, runs_path)
+        paths.append(runs_path)
     if legacy:  # the rows under today's keys, compressed; then the plain files go
         rename = {k: mapping[k][0] for k in stored}
         if degrees is not None:
@@ -190,9 +252,11 @@ def carry(
         # the new layout under the old version, and carries it as usual
         for name in LEGACY_FILES:
             (folder / name).unlink(missing_ok=True)
+    if dropped:
+        (folder / "summary.csv").unlink(missing_ok=True)  # the sweep writes it again
     write_code_version(folder, now)  # the version of every stored run now
     paths.append(folder / CODE_VERSION_FILE)
-    return CarryResult(old, len(stored), 0, tuple(checked), tuple(paths), legacy)
+    return CarryResult(old, len(stored), 0, tuple(checked), tuple(paths), legacy, len(dropped))
 
 
 def _check(
@@ -256,13 +320,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=CHECK_CELLS,
         help=f"cells per approach run again first (default {CHECK_CELLS})",
     )
+    ap.add_argument(
+        "--rerun",
+        action="append",
+        default=[],
+        metavar="APPROACH:FIELD=VALUE[,...]",
+        help="cells that the code change is known to change (a mended bug): dropped instead "
+        "of carried, for the sweep to run again (repeatable)",
+    )
     args = ap.parse_args(argv)
     try:
         if args.check < 1:
             raise CarryError(f"--check must be at least 1, got {args.check}")
+        rerun = [Rerun.parse(text) for text in args.rerun]
         grid = load_grid(args.grid)
         with writer_lock(Path(args.out)):
-            result = carry(grid, args.out, args.old, args.check)
+            result = carry(grid, args.out, args.old, args.check, rerun)
     except (CarryError, SweepError, OutputError) as exc:
         print(f"coordlearn: {exc}", file=sys.stderr)
         return 2
@@ -278,9 +351,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     for path in result.paths:
         print(f"wrote {path}", file=sys.stderr)
     layout = " and converted to runs.csv.gz" if result.converted else ""
+    dropped = (
+        f"; {result.dropped} dropped for the sweep to run again "
+        f"(coordlearn sweep {args.grid} --out {args.out})"
+        if result.dropped
+        else ""
+    )
     print(
         f"{result.carried} cell(s) carried from {result.old} to {code_version()}{layout}, "
-        f"{result.already} already there; {len(result.checked)} run again and identical"
+        f"{result.already} already there; {len(result.checked)} run again and identical{dropped}"
     )
     return 0
 

@@ -172,6 +172,7 @@ class DegreeStore:
             )
         self.keys = set(self.frame["run_key"])
         self.new: list[pd.DataFrame] = []
+        self.dirty = False
 
     def adopt(self, key: str, rows: pd.DataFrame) -> None:
         """Take a cell's stored degrees from another sweep's file."""
@@ -182,8 +183,21 @@ class DegreeStore:
         self.new.append(degree_rows(key, results))
         self.keys.add(key)
 
+    def drop(self, keys: Iterator[str] | Sequence[str]) -> None:
+        """Forget stored cells (``coordlearn sweep --prune``)."""
+        gone = set(keys) & self.keys
+        if gone:
+            self.flush()
+            self.frame = self.frame[~self.frame["run_key"].isin(gone)]
+            self.keys -= gone
+            self.dirty = True
+
     def flush(self) -> None:
-        if not self.new:
+        if not self.new and not self.dirty:
+            return
+        if not self.new and self.frame.empty:  # every cell pruned: no degrees file, as before
+            self.path.unlink(missing_ok=True)
+            self.dirty = False
             return
         frame = pd.concat([self.frame, *self.new], ignore_index=True)
         first = {k: i for i, k in enumerate(dict.fromkeys(frame["run_key"]))}
@@ -191,6 +205,7 @@ class DegreeStore:
         frame = frame.assign(_rank=rank).sort_values(["_rank", "robot", "cell"], kind="mergesort")
         self.frame = frame.drop(columns="_rank").reset_index(drop=True)
         self.new = []
+        self.dirty = False
         if stored_code_version(self.folder) is None:
             write_code_version(self.folder)
         write_csv_atomic(self.frame, self.path)

@@ -144,6 +144,7 @@ def run_sweep(
     progress: bool = True,
     *,
     limit: int | None = None,
+    prune: bool = False,
 ) -> SweepResult:
     """Run every (reading, domain, approach) cell of ``grid`` that ``out/runs.csv.gz``
     lacks, then write ``readings.csv`` and ``summary.csv``.
@@ -157,6 +158,9 @@ def run_sweep(
         progress: show a progress bar on stderr.
         limit: run at most this many missing cells (distinct run keys), then stop without
             writing the summary (for tests and for spreading a sweep over sessions).
+        prune: once every cell is stored, drop the stored cells that are not the grid's
+            (runs of readings that a rewritten list no longer names); by default they stay,
+            so that a grid that names them again reuses them.
     """
     if jobs < 1:
         raise SweepError(f"jobs must be at least 1, got {jobs}")
@@ -240,6 +244,13 @@ def run_sweep(
         store.flush()
 
     complete = len(todo) == len(missing)
+    if complete and prune:
+        others = set(store.frame["run_key"]) - set(order)
+        if others:
+            store.drop(sorted(others))
+            degrees.drop(sorted(others))
+            degrees.flush()
+            store.flush()
     summary = None
     paths: list[Path] = [store.path] if store.path.exists() else []
     if complete:
@@ -345,6 +356,11 @@ def add_parser(sub: argparse._SubParsersAction[Any]) -> None:
         metavar="local|ADDRESS",
         help="run on Dask: a local cluster, or a scheduler's address (tcp://host:8786)",
     )
+    p.add_argument(
+        "--prune",
+        action="store_true",
+        help="once complete, drop the stored cells that are not the grid's (a rewritten list)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -366,7 +382,7 @@ def main(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     try:
-        result = run_sweep(grid, out, args.jobs, args.dask)
+        result = run_sweep(grid, out, args.jobs, args.dask, prune=args.prune)
     except KeyboardInterrupt:
         print(
             f"coordlearn: interrupted; the finished cells are kept in {out / RUNS_FILE}, "

@@ -72,6 +72,10 @@ def jsal_loop(world, k, stream, episodes, log, q, tr, vmax):
             js = p0 * n + p1
             if k.jsal_joint_exploration and rng.random(stream) < k.epsilon:
                 ja = rng.randint(stream, 16)
+                if k.jsal_fixed_arrived and not (on0 and on1):
+                    # an arrived robot's part is held at the first action here too, so that
+                    # the update reaches an entry the fixed policy reads
+                    ja = (ja // 4) * 4 if on0 else ja % 4
             else:
                 ja = jsal_greedy(q[js], on0, on1, k, stream)
             a0 = ja // 4
@@ -83,8 +87,11 @@ def jsal_loop(world, k, stream, episodes, log, q, tr, vmax):
                     a1 = rng.randint(stream, 4)
                 ja = a0 * 4 + a1
             if k.use_trace:
-                if q[js, ja] != row_max(q[js]):
-                    traces.clear(e, buf, nbuf, 0)  # Watkins: exploration cuts traces
+                # Watkins: exploration cuts traces; greedy is over the joint actions the
+                # policy can take (four with one robot arrived under jsal_fixed_arrived)
+                best = jsal_max(q[js], on0, on1, k) if k.jsal_fixed_arrived else row_max(q[js])
+                if q[js, ja] != best:
+                    traces.clear(e, buf, nbuf, 0)
                 traces.visit(e, buf, nbuf, 0, js * 16 + ja)
             n0, n1, r0, r1, g0, g1, collided = step_pair(
                 moves, goals, p0, p1, a0, a1, on0, on1, k, stream
