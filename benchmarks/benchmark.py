@@ -1,7 +1,7 @@
 """Throughput of the compiled IL and JSAL loops, and of the plain-Python oracle IL.
 
 Environment steps per second on one core (the process is pinned to one CPU where the OS
-allows it), on HG, TR and CMU under the IDENTIFIED and LITERAL readings.  The compiled
+allows it), on HG, TR and CMU under the FIRST_IDENTIFIED and LITERAL readings.  The compiled
 loops are warmed up first so that Numba's compilation is not timed.  A run's steps are
 ``sum(log.steps)``; a cell's figure is the total steps of its runs over their total time,
 where each run is timed ``--repeat`` times and its fastest time is kept (a seeded run repeats
@@ -34,13 +34,13 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import oracle  # noqa: E402
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL  # noqa: E402
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL  # noqa: E402
 from coordlearn.learners.il import IL  # noqa: E402
 from coordlearn.learners.jsal import JSAL  # noqa: E402
 from coordlearn.params import Parameters  # noqa: E402
 
 DOMAINS = ("HG", "TR", "CMU")
-READINGS = (IDENTIFIED, LITERAL)
+READINGS = (FIRST_IDENTIFIED, LITERAL)
 #: The issue's target: environment steps per second on one core, for IL and JSAL.
 TARGET = 10_000_000
 

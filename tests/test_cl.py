@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners import get_approach
 from coordlearn.learners.cl import CENTRE_RULES, CL, CLOptions, cl_counts, find_centres, mark_region
 from coordlearn.learners.il import IL
@@ -21,13 +21,13 @@ def run(
     domain_name,
     variant,
     seed,
-    dynamics=IDENTIFIED.dynamics,
+    dynamics=FIRST_IDENTIFIED.dynamics,
     options=None,
     params=PARAMS,
     sampled=None,
 ):
     result = CL(variant, options).run(
-        IDENTIFIED.domain(domain_name), params, dynamics, seed, sampled=sampled
+        FIRST_IDENTIFIED.domain(domain_name), params, dynamics, seed, sampled=sampled
     )
     return result.tables, result
 
@@ -122,9 +122,9 @@ def test_tr_region_is_one_peak_neighbourhood():
 
 
 def test_offline_phase_is_il_and_counts_every_collision():
-    hg = IDENTIFIED.domain("HG")
+    hg = FIRST_IDENTIFIED.domain("HG")
     n_off = PARAMS.offline_episodes
-    il = IL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=3)
+    il = IL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=3)
     learnt, cl = run("HG", 1, seed=3)
     for name in ("returns", "collided", "steps", "arrival_step"):
         np.testing.assert_array_equal(getattr(cl.log, name)[:n_off], getattr(il.log, name)[:n_off])
@@ -159,8 +159,8 @@ def test_joint_entries_are_created_within_the_region_only():
 
 def test_no_offline_collision_means_no_region_and_il():
     # with an off-line phase too short to see a collision, C is empty and CL is IL
-    hg = IDENTIFIED.domain("HG")
-    il = IL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=11)
+    hg = FIRST_IDENTIFIED.domain("HG")
+    il = IL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=11)
     first = int(np.argmax(il.log.collided))
     assert first >= 1
     params = PARAMS.replace(offline_episodes=first)

@@ -15,6 +15,7 @@ import pytest
 pytest.importorskip("pettingzoo")
 pytest.importorskip("gymnasium")
 
+from gymnasium.utils import seeding  # noqa: E402
 from numba import njit  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test  # noqa: E402
 
@@ -91,13 +92,17 @@ def kernel_reference(
     terminated,
     truncated,
     finished,
+    seeds,
 ):
     """Drive the compiled step exactly as the learners' loop does (``il.il_loop``): per
     sequence, ``step_pair`` then ``advance_pair`` until the episode ends, the step cap, or
     the sequence's length.  Per step the outputs of the robots active before it (-1 / NaN /
-    False for the others)."""
-    stream = kernel_rng.stream(0)  # drawn from only with action noise (no reading here has it)
+    False for the others).  With action noise (an invented rule) each sequence's failing
+    moves draw from a stream seeded with ``seeds[s]``, as the environment's reset seeds it."""
+    stream = kernel_rng.stream(0)
     for s in range(actions.shape[0]):
+        if k.action_noise > 0.0:
+            kernel_rng.seed_stream(stream, seeds[s])
         p0, p1, on0, on1 = starts[0], starts[1], True, True
         t = 0
         done = False
@@ -193,8 +198,20 @@ def drive(par, count: int, length: int, rng: np.random.Generator) -> Records:
 
 def reference(par, rec: Records) -> Records:
     ref = Records(*rec.actions.shape[:2])
+    # drive() resets sequence s with seed s; the environment then seeds its noise stream
+    # with the first draw of its np_random (only when the reading has action noise)
+    seeds = np.array(
+        [int(seeding.np_random(s)[0].integers(2**31 - 1)) for s in range(len(rec.lengths))]
+    )
     kernel_reference(
-        par._moves, par._goals, par._starts, par._kernel, rec.actions, rec.lengths, *ref.fields()
+        par._moves,
+        par._goals,
+        par._starts,
+        par._kernel,
+        rec.actions,
+        rec.lengths,
+        *ref.fields(),
+        seeds,
     )
     return ref
 
@@ -233,7 +250,15 @@ def test_environment_matches_the_kernel(domain):
         par = envs.parallel_env(domain, reading)
         rec = drive(par, SEQUENCES, LENGTH, rng)
         assert_same(rec, reference(par, rec), f"{domain} {reading}")
-        oracle_check(par, rec, 100)
+        if par.dynamics.action_noise > 0.0:
+            # the oracle draws no failing moves: check the reading's other rules without them
+            # (tests/test_dynamics.py checks the noise against the oracle)
+            still = envs.parallel_env(
+                domain, reading, dynamics=par.dynamics.replace(action_noise=0.0)
+            )
+            oracle_check(still, drive(still, 100, LENGTH, rng), 100)
+        else:
+            oracle_check(par, rec, 100)
         # the random sequences must reach every kind of step, or the test proves little
         assert rec.collided.any() and (rec.rewards == par.params.wall_reward).any()
         assert (rec.rewards == par.params.goal_reward).any()
@@ -268,7 +293,8 @@ def test_other_rules_match_the_kernel(changes):
 
 def test_step_cap_truncates_at_t():
     # both robots of HG start on the top row: pushing north bumps the wall every step
-    par = envs.parallel_env("HG", "identified")
+    # (the first identified reading: T = 1000 and no failing moves)
+    par = envs.parallel_env("HG", "first-identified")
     north = par.action_names.index("N")
     par.reset(seed=0)
     total = {a: 0.0 for a in par.agents}
@@ -349,13 +375,14 @@ def test_observe_other_uses_idls_perception():
         assert seen_any and unseen_any
 
 
-def test_reset_seeds_np_random_like_gymnasium():
-    from gymnasium.utils import seeding
-
-    par = envs.parallel_env("HG")
+@pytest.mark.parametrize("reading", ["literal", "identified"])
+def test_reset_seeds_np_random_like_gymnasium(reading):
+    par = envs.parallel_env("HG", reading)
     par.reset(seed=7)
     draws = par.np_random.random(3)
     expected, seed = seeding.np_random(7)
+    if par.dynamics.action_noise > 0.0:
+        expected.integers(2**31 - 1)  # the reset seeded the failing moves' stream from it
     assert np.array_equal(draws, expected.random(3)) and par.np_random_seed == seed == 7
     par.reset()  # no seed: the generator goes on
     assert not np.array_equal(par.np_random.random(3), draws)

@@ -209,20 +209,24 @@ def test_a_full_disk_names_the_file_and_changes_nothing(earlier, monkeypatch, ca
 
 
 def test_a_really_full_file_system(tmp_path):
-    """A 64 KiB tmpfs (needs root and permission to mount; skipped otherwise)."""
+    """A tmpfs of half the size the results need (needs root and permission to mount;
+    skipped otherwise)."""
+    args = ("run", "--domain", "HG", "--approach", "IL", *SMALL)
+    assert run_cli(*args, "--out", str(tmp_path / "whole")).returncode == 0
+    need = sum(f.stat().st_size for f in (tmp_path / "whole").iterdir())
+    size = max(4096, need // 2 // 4096 * 4096)  # whole pages, at most half of what is needed
+    assert size < need
     mnt = tmp_path / "small"
     mnt.mkdir()
     if (
         subprocess.run(
-            ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)], capture_output=True
         ).returncode
         != 0
     ):
         pytest.skip("cannot mount a small tmpfs here")
     try:
-        res = run_cli(
-            "run", "--domain", "HG", "--approach", "IL", *SMALL, "--out", str(mnt / "res")
-        )
+        res = run_cli(*args, "--out", str(mnt / "res"))
         assert res.returncode == 2
         assert "No space left on device" in one_error_line(res.stderr, alone=False)
         assert not (mnt / "res").exists() and not list(mnt.glob(".res.tmp-*"))

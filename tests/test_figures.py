@@ -116,10 +116,10 @@ def test_fig7_dependence_table():
 
 def test_fig8a_legend_names_both_readings_and_the_marks():
     from coordlearn.experiment import identify
-    from coordlearn.experiment.readings import IDENTIFIED
+    from coordlearn.experiment.readings import FIRST_IDENTIFIED
 
     readings = identify.load_identification("readings")
-    fig = figures.fig8a(readings, identify.candidate_of(readings, IDENTIFIED.dynamics))
+    fig = figures.fig8a(readings, identify.candidate_of(readings, FIRST_IDENTIFIED.dynamics))
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels[:2] == ["identified reading", "literal reading"]
     assert "second coordinate-descent step" in labels and "best score + 0.1" in labels

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners import get_approach
 from coordlearn.learners.idl import IDL, IDLOptions, vision_distances
 from coordlearn.params import Parameters
@@ -21,7 +21,7 @@ def hg():
 
 @pytest.fixture(scope="module")
 def hg_run(hg):
-    return IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=1)
+    return IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=1)
 
 
 def test_registered_and_options_validated():
@@ -75,20 +75,22 @@ def test_dependence_is_highest_at_the_doorway(hg):
     dist_to_door = hg.distances[hg.cell(2, 2)]
     gaps = []
     for seed in range(3):
-        dependence = 1.0 - IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed).independent_degree[0]
+        dependence = (
+            1.0 - IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed).independent_degree[0]
+        )
         gaps.append(dependence[dist_to_door <= 1].mean() - dependence[dist_to_door > 2].mean())
     assert min(gaps) > 0.0
     assert np.mean(gaps) > 0.2
 
 
 def test_same_seed_is_bitwise_identical(hg):
-    a = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=7)
-    b = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=7)
+    a = IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=7)
+    b = IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=7)
     for name in ("returns", "collided", "steps", "arrival_step"):
         np.testing.assert_array_equal(getattr(a.log, name), getattr(b.log, name))
     assert a.independent_degree.tobytes() == b.independent_degree.tobytes()
     assert a.states == b.states
-    c = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=8)
+    c = IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=8)
     assert not np.array_equal(a.log.returns, c.log.returns)
 
 
@@ -118,7 +120,7 @@ def test_counts(hg_run):
 def test_joint_states_lie_within_perception_distance(hg, metric, radius):
     tables = (
         IDL(IDLOptions(vision_metric=metric))
-        .run(hg, PARAMS.replace(perception_distance=radius), IDENTIFIED.dynamics, seed=2)
+        .run(hg, PARAMS.replace(perception_distance=radius), FIRST_IDENTIFIED.dynamics, seed=2)
         .tables
     )
     dist = vision_distances(hg, metric)
@@ -128,23 +130,25 @@ def test_joint_states_lie_within_perception_distance(hg, metric, radius):
         assert rows.size > 0
         assert np.all(dist[rows // n, rows % n] <= radius)
     # rows never perceived keep their initial value
-    np.testing.assert_array_equal(tables.qc[~tables.present], IDENTIFIED.dynamics.initial_q)
+    np.testing.assert_array_equal(tables.qc[~tables.present], FIRST_IDENTIFIED.dynamics.initial_q)
 
 
 def test_decay_option_changes_results(hg):
-    base = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=4)
-    other = IDL(IDLOptions(decay="gamma_times_lambda")).run(hg, PARAMS, IDENTIFIED.dynamics, seed=4)
+    base = IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=4)
+    other = IDL(IDLOptions(decay="gamma_times_lambda")).run(
+        hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=4
+    )
     assert not np.array_equal(base.independent_degree, other.independent_degree)
 
 
 def test_episode_normalisation_equals_collision_when_collisions_end_episodes(hg):
     # a collision is then the episode's last step, so normalising there or at the end agrees
-    assert IDENTIFIED.dynamics.collision_ends_episode
-    a = IDL().run(hg, PARAMS, IDENTIFIED.dynamics, seed=5)
-    b = IDL(IDLOptions(normalise="episode")).run(hg, PARAMS, IDENTIFIED.dynamics, seed=5)
+    assert FIRST_IDENTIFIED.dynamics.collision_ends_episode
+    a = IDL().run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=5)
+    b = IDL(IDLOptions(normalise="episode")).run(hg, PARAMS, FIRST_IDENTIFIED.dynamics, seed=5)
     np.testing.assert_array_equal(a.independent_degree, b.independent_degree)
     np.testing.assert_array_equal(a.log.returns, b.log.returns)
-    go_on = IDENTIFIED.dynamics.replace(collision_ends_episode=False)
+    go_on = FIRST_IDENTIFIED.dynamics.replace(collision_ends_episode=False)
     c = IDL().run(hg, PARAMS, go_on, seed=5)
     d = IDL(IDLOptions(normalise="episode")).run(hg, PARAMS, go_on, seed=5)
     assert not np.array_equal(c.independent_degree, d.independent_degree)
@@ -163,7 +167,9 @@ def test_a_new_qc_row_can_start_at_zero(hg):
     """Most entries of a new Q_c row are never updated in a short run: they keep the value
     the row started at, 0 with ``zero`` and the dynamics' +5 with ``initial``."""
     short = PARAMS.replace(episodes=10, averaged_episodes=1)
-    for init, start in (("zero", 0.0), ("initial", IDENTIFIED.dynamics.initial_q)):
-        tables = IDL(IDLOptions(qc_init=init)).run(hg, short, IDENTIFIED.dynamics, seed=2).tables
+    for init, start in (("zero", 0.0), ("initial", FIRST_IDENTIFIED.dynamics.initial_q)):
+        tables = (
+            IDL(IDLOptions(qc_init=init)).run(hg, short, FIRST_IDENTIFIED.dynamics, seed=2).tables
+        )
         rows = tables.qc[tables.present]
         assert rows.size and (rows == start).mean() > 0.5, init

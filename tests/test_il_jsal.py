@@ -9,7 +9,7 @@ import pytest
 import oracle
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.env.dynamics import ordered_moves
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners.il import IL
 from coordlearn.learners.jsal import JSAL
 from coordlearn.params import Parameters
@@ -49,7 +49,7 @@ def greedy_path(q_robot, moves, start, goal, cap=200):
 # ------------------------------------------------------------------ IL: shortest paths
 
 
-@pytest.mark.parametrize("reading", [LITERAL, IDENTIFIED], ids=lambda r: r.name)
+@pytest.mark.parametrize("reading", [LITERAL, FIRST_IDENTIFIED], ids=lambda r: r.name)
 def test_il_robot_alone_learns_its_shortest_path(reading):
     """CMU with robot 1 in the corridor's west end (start (0, 3), goal (2, 9), 8 moves, via
     row 1) and robot 2 at the east end (start (4, 30), goal (6, 28), 4 moves, via row 5):
@@ -74,7 +74,7 @@ def test_il_learns_longer_paths_too():
     """ISR with robot 1 on its own: start (1, 0), goal (9, 3), robot 2 parked far away."""
     isr = load_domain("ISR")
     d = isr.with_starts((isr.cell(1, 0), isr.cell(0, 7)), goals=(isr.cell(9, 3), isr.cell(1, 8)))
-    cfg = IDENTIFIED.dynamics
+    cfg = FIRST_IDENTIFIED.dynamics
     q, log = learn(IL(), d, cfg, 11, 3000)
     moves = ordered_moves(d.moves, cfg.action_order)
     shortest = int(d.distances[d.starts[0], d.goals[0]])
@@ -88,11 +88,11 @@ def test_il_learns_longer_paths_too():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_jsal_greedy_joint_policy_on_hg_is_collision_free(seed):
-    """IDENTIFIED dynamics, 10,000 episodes: from the start joint state, argmax Q (ties to the
+    """FIRST_IDENTIFIED dynamics, 10,000 episodes: from the start joint state, argmax Q (ties to the
     first joint action) takes both robots through the doorway to their goals without a
     collision within 50 steps."""
     d = load_domain("HG")
-    cfg = IDENTIFIED.dynamics
+    cfg = FIRST_IDENTIFIED.dynamics
     q, log = learn(JSAL(), d, cfg, seed, 10_000)
     n = d.n_cells
     moves = oracle.move_table(d, cfg.action_order)
@@ -119,14 +119,14 @@ def test_jsal_greedy_joint_policy_on_hg_is_collision_free(seed):
     ],
 )
 def test_jsal_second_robot_finishes_after_the_first_arrived(arrived):
-    """HG, IDENTIFIED dynamics (per-robot exploration) with optimistic initial values (30,
+    """HG, FIRST_IDENTIFIED dynamics (per-robot exploration) with optimistic initial values (30,
     above any return): once the optimism has been learned away, both robots arrive in most
     episodes.  A regression test: with jsal_arrived='fixed' the target's max once ranged over
     all 16 joint actions, although only the 4 with the arrived robot's part at 0 are ever
     taken; the other 12 kept Q = 30, robot 2 never found stepping into its goal greedy and
     only about 27 % of episodes completed (92-95 % with 'free')."""
     d = load_domain("HG")
-    cfg = IDENTIFIED.dynamics.replace(jsal_arrived=arrived, initial_q=30.0, step_cap=300)
+    cfg = FIRST_IDENTIFIED.dynamics.replace(jsal_arrived=arrived, initial_q=30.0, step_cap=300)
     _, log = learn(JSAL(), d, cfg, 1, 10_000)
     both = (log.arrival_step[-1000:] >= 0).all(axis=1).mean()
     assert both > 0.8
@@ -152,7 +152,7 @@ def test_count_columns(name):
 
 
 @pytest.mark.parametrize("approach", [IL(), JSAL()], ids=["IL", "JSAL"])
-@pytest.mark.parametrize("reading", [LITERAL, IDENTIFIED], ids=lambda r: r.name)
+@pytest.mark.parametrize("reading", [LITERAL, FIRST_IDENTIFIED], ids=lambda r: r.name)
 def test_same_seed_same_log_different_seed_different_log(approach, reading):
     d = load_domain("HG")
     params = Parameters(episodes=400, averaged_episodes=100)
@@ -180,8 +180,8 @@ def test_same_seed_same_log_different_seed_different_log(approach, reading):
     "cfg",
     [
         LITERAL.dynamics.replace(tie_break="first", initial_q=1.0, step_cap=300),
-        IDENTIFIED.dynamics.replace(tie_break="first", action_order="ESWN", step_cap=300),
-        IDENTIFIED.dynamics.replace(
+        FIRST_IDENTIFIED.dynamics.replace(tie_break="first", action_order="ESWN", step_cap=300),
+        FIRST_IDENTIFIED.dynamics.replace(
             tie_break="first",
             collision_ends_episode=False,
             arrived_leaves=False,
@@ -223,7 +223,7 @@ def last_window_stats(returns, collided, steps, window=500):
 
 
 def test_compiled_il_agrees_with_oracle_statistically():
-    """TTG, IDENTIFIED dynamics (random ties, epsilon = 0.1), 2,000 episodes, 5 seeds each.
+    """TTG, FIRST_IDENTIFIED dynamics (random ties, epsilon = 0.1), 2,000 episodes, 5 seeds each.
 
     The two use different random streams, so only the distributions can be compared.  The
     statistics are per-seed means over the last 500 episodes.  Their seed-to-seed standard
@@ -235,7 +235,7 @@ def test_compiled_il_agrees_with_oracle_statistically():
     by 0.1 and 0.065 and the steps by 0.9 and 1.0; a terminal collision update moves the
     return by 3.8 and steps by 12."""
     d = load_domain("TTG")
-    cfg = IDENTIFIED.dynamics
+    cfg = FIRST_IDENTIFIED.dynamics
     episodes, seeds = 2000, range(5)
     compiled = np.array(
         [

@@ -35,12 +35,12 @@ def test_the_list_covers_the_learners_and_the_claims():
 LOGS = """
 import hashlib, sys
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners import get_approach
 from coordlearn.params import Parameters
 h = hashlib.sha256()
 p = Parameters(episodes=60, averaged_episodes=1, offline_episodes=30)
-configs = (IDENTIFIED.dynamics.replace(step_cap=100),
+configs = (FIRST_IDENTIFIED.dynamics.replace(step_cap=100),
            LITERAL.dynamics.replace(step_cap=100, baseline_trace=True, initial_q=1.0))
 for a in ("IL", "JSAL", "IDL", "CL1"):
     for cfg in configs:

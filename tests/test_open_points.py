@@ -10,6 +10,7 @@ import pytest
 
 from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.readings import (
+    FIRST_IDENTIFIED,
     FIXED_DECISIONS,
     IDENTIFIED,
     LITERAL,
@@ -36,7 +37,7 @@ def test_every_field_is_a_declared_open_point(config):
 
 def test_departures_are_generated_from_the_declarations():
     assert LITERAL.departures == ()
-    assert IDENTIFIED.departures[:5] == (
+    assert FIRST_IDENTIFIED.departures[:5] == (
         "every Q value starts at +5 (the paper does not say; 0 is the natural value)",
         "robots swapping cells in one step do not collide",
         "the colliding step learns from the value of the start cells",
@@ -99,11 +100,16 @@ def test_grid_crosses_the_factors():
 
 
 def test_the_book_table_lists_every_point_and_decision():
-    table = open_points_table([LITERAL, IDENTIFIED])
+    table = open_points_table([LITERAL, FIRST_IDENTIFIED, IDENTIFIED])
     n_points = sum(1 for _ in LITERAL.settings())
     assert len(table) == n_points + len(FIXED_DECISIONS)
     row = table.set_index("parameter").loc["DynamicsConfig.initial_q"]
-    assert (row["literal"], row["identified"], row["section"]) == ("0.0", "5.0", "5")
+    assert (row["literal"], row["first-identified"], row["identified"], row["section"]) == (
+        "0.0",
+        "5.0",
+        "4.0",
+        "5",
+    )
     assert table.set_index("parameter").loc["DynamicsConfig.move_cost", "invented"]
     assert list(dict.fromkeys(table["group"])) == [
         "environment",
@@ -143,7 +149,7 @@ def test_one_field_adds_an_open_point_of_a_new_approach():
     try:
         assert "door.patience" in LITERAL.fields()
         reading = LITERAL.replace(patience=5)
-        assert reading.departures == ("a robot waits 5 steps",)
+        assert reading.departures == ("a robot waits 5 steps (an invented rule)",)
         assert reading.approach("DOOR").options.patience == 5
         assert open_points_table([LITERAL, reading]).iloc[-1]["group"] == "door"
     finally:

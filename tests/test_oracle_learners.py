@@ -29,7 +29,7 @@ import pytest
 import oracle_learners as ol
 from coordlearn.env import rng
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners.cl import CL, CLOptions
 from coordlearn.learners.idl import IDL, IDLOptions
 from coordlearn.learners.il import IL
@@ -51,10 +51,12 @@ MIXED = dict(
 )
 DYNAMICS = {
     "literal": LITERAL.dynamics.replace(step_cap=300),
-    "identified": IDENTIFIED.dynamics.replace(step_cap=300),
-    "first-ESWN": IDENTIFIED.dynamics.replace(tie_break="first", action_order="ESWN", step_cap=300),
-    "mixed": IDENTIFIED.dynamics.replace(**MIXED),
-    "terminal-swap": IDENTIFIED.dynamics.replace(
+    "identified": FIRST_IDENTIFIED.dynamics.replace(step_cap=300),
+    "first-ESWN": FIRST_IDENTIFIED.dynamics.replace(
+        tie_break="first", action_order="ESWN", step_cap=300
+    ),
+    "mixed": FIRST_IDENTIFIED.dynamics.replace(**MIXED),
+    "terminal-swap": FIRST_IDENTIFIED.dynamics.replace(
         collision_update="terminal", swap_is_collision=True, step_cap=300
     ),
     "no-update-stay": LITERAL.dynamics.replace(

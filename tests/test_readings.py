@@ -1,4 +1,6 @@
-"""The two readings: the identified one is what the committed identification study chose."""
+"""The named readings: the first identified one is what the capped identification study
+chose, the identified one what the second identification (after the robot-cell study)
+chose."""
 
 from __future__ import annotations
 
@@ -17,7 +19,13 @@ from coordlearn.experiment.identify import (
     row_z,
     unfit_rows,
 )
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL, LITERAL_DYNAMICS
+from coordlearn.experiment.readings import (
+    FIRST_IDENTIFIED,
+    IDENTIFIED,
+    LITERAL,
+    LITERAL_DYNAMICS,
+    get_reading,
+)
 from coordlearn.paths import identification_dir
 
 STUDY = identification_dir()
@@ -35,8 +43,39 @@ def test_literal_reading_takes_each_open_point_at_its_natural_value():
     assert not LITERAL.robot_cells and LITERAL.departures == ()
 
 
-def test_identified_dynamics_are_the_best_scoring_reading_of_the_study():
-    assert IDENTIFIED.dynamics == best_dynamics(STUDY / "readings.csv")
+def test_first_identified_dynamics_are_the_best_scoring_reading_of_the_study():
+    assert FIRST_IDENTIFIED.dynamics == best_dynamics(STUDY / "readings.csv")
+
+
+def test_identified_is_the_second_identifications_choice():
+    # data/identification/identified.csv (coordlearn identify --stage pool) and the rule it
+    # applies to the committed rebuilt plausible set (robot_cells.identified_choice)
+    from coordlearn.experiment.readings import reading_from_row
+    from coordlearn.experiment.robot_cells import REBUILT, identified_choice
+    from coordlearn.experiment.run_keys import reading_id
+
+    row = pd.read_csv(STUDY / "identified.csv", keep_default_na=False).iloc[0]
+    stored = reading_from_row(row.to_dict(), name="identified")
+    assert reading_id(stored) == reading_id(IDENTIFIED) == row["reading_id"]
+    chosen, scores = identified_choice()
+    assert reading_id(chosen) == reading_id(IDENTIFIED)
+    assert scores["mean_z"] == pytest.approx(float(row["mean_z"]), rel=1e-5)
+    # its robot cells are plausible pairs of the exhaustive screen, from the rebuilt set
+    from coordlearn.experiment.robot_cells import MAPS, plausible_pairs
+
+    pairs = plausible_pairs()
+    assert set(IDENTIFIED.robot_cells) == set(MAPS)
+    assert all(IDENTIFIED.robot_cells[m] in pairs[m] for m in MAPS)
+    assert REBUILT == "plausible-cells"
+    assert get_reading("first-identified") is FIRST_IDENTIFIED
+
+
+def test_identified_is_no_candidate_of_the_first_study_but_first_identified_is():
+    readings = load_identification("readings")
+    best = readings.sort_values("score")["candidate"].iloc[0]
+    assert candidate_of(readings, FIRST_IDENTIFIED.dynamics) == best
+    with pytest.raises(KeyError, match="no candidate"):
+        candidate_of(readings, IDENTIFIED.dynamics)
 
 
 def test_identified_robot_cells_are_the_best_pairs_that_beat_the_map_files():
@@ -47,13 +86,14 @@ def test_identified_robot_cells_are_the_best_pairs_that_beat_the_map_files():
         file_pair = g[g["map_file_pair"]].iloc[0]
         if best["score"] < file_pair["score"]:
             chosen[domain] = (ast.literal_eval(best["robot1"]), ast.literal_eval(best["robot2"]))
-    assert IDENTIFIED.robot_cells == chosen
+    assert FIRST_IDENTIFIED.robot_cells == chosen
 
 
-def test_every_departure_is_named():
-    diff = LITERAL_DYNAMICS.differences(IDENTIFIED.dynamics)
-    assert len(IDENTIFIED.departures) == len(diff) + len(IDENTIFIED.robot_cells)
-    assert any("start cells" in d for d in IDENTIFIED.departures)
+@pytest.mark.parametrize("reading", [FIRST_IDENTIFIED, IDENTIFIED], ids=lambda r: r.name)
+def test_every_departure_is_named(reading):
+    diff = LITERAL_DYNAMICS.differences(reading.dynamics)
+    assert len(reading.departures) == len(diff) + len(reading.robot_cells)
+    assert any("the robots start at" in d for d in reading.departures)
 
 
 def test_the_study_scored_every_grid_candidate_at_the_full_protocol():
@@ -91,7 +131,7 @@ def test_the_study_tables_are_read_back():
     readings = load_identification("readings")
     assert candidate_of(readings, LITERAL.dynamics) == "literal"
     best = readings.sort_values("score")["candidate"].iloc[0]
-    assert candidate_of(readings, IDENTIFIED.dynamics) == best
+    assert candidate_of(readings, FIRST_IDENTIFIED.dynamics) == best
     near = near_best(readings, 0.0)
     assert list(near["candidate"]) == [best]
     rows = load_identification("rows")
@@ -123,7 +163,7 @@ def test_a_reading_may_block_a_map_cell_and_says_so():
     from coordlearn.experiment.readings import reading_from_row
     from coordlearn.experiment.run_keys import reading_id
 
-    fewer = IDENTIFIED.replace(blocked_cells={"mit": [[6, 0]]})
+    fewer = FIRST_IDENTIFIED.replace(blocked_cells={"mit": [[6, 0]]})
     assert fewer.blocked_cells == {"MIT": ((6, 0),)}
     assert fewer.domain("MIT").n_cells == 49 and fewer.domain("HG").n_cells == 21
     assert fewer.departures[-1] == (
@@ -133,7 +173,7 @@ def test_a_reading_may_block_a_map_cell_and_says_so():
     back = reading_from_row(fewer.fields())
     assert back.blocked_cells == fewer.blocked_cells and back.fields() == fewer.fields()
     # blocking none is the map file's own: the same reading, the same id as before the field
-    assert IDENTIFIED.replace(blocked_cells={"MIT": []}).fields() == IDENTIFIED.fields()
-    assert reading_id(IDENTIFIED) == "d6d90a796304" and reading_id(LITERAL) == "44136fa355b3"
+    assert FIRST_IDENTIFIED.replace(blocked_cells={"MIT": []}).fields() == FIRST_IDENTIFIED.fields()
+    assert reading_id(FIRST_IDENTIFIED) == "d6d90a796304" and reading_id(LITERAL) == "44136fa355b3"
     with pytest.raises(ValueError, match="robot's start or goal"):
-        IDENTIFIED.replace(blocked_cells={"MIT": [[0, 2]]})
+        FIRST_IDENTIFIED.replace(blocked_cells={"MIT": [[0, 2]]})

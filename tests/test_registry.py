@@ -85,7 +85,13 @@ def test_a_registered_approach_is_known_everywhere(shortest):
 
 def test_a_registered_approach_runs_through_the_protocol(shortest):
     result = run_experiment(
-        "TTG", "shortest", runs=2, episodes=30, reading="identified", params=WINDOW_10, curve_bin=10
+        "TTG",
+        "shortest",
+        runs=2,
+        episodes=30,
+        reading="first-identified",  # no failing moves: every episode repeats the first
+        params=WINDOW_10,
+        curve_bin=10,
     )
     (row,) = result.summary
     assert row["approach"] == "SHORTEST" and row["domain"] == "TTG"

@@ -51,11 +51,14 @@ def test_committed_summary_rows_are_reproduced(reading):
     pd.testing.assert_frame_equal(ours, committed, check_exact=False, rtol=1e-9)
 
 
-@pytest.mark.parametrize("reading", ["identified", "literal"])
-def test_the_sweeps_base_reading_is_the_committed_table(reading):
-    # Two commands, one set of numbers: `coordlearn sweep` (the one-at-a-time tables, its
-    # base reading) and `coordlearn reproduce` (data/results) ran the same 45 cells with the
-    # same seed.  The sweep's summary is computed from its stored runs, which carry six
+@pytest.mark.parametrize(
+    ("reading", "sweep_name"), [("identified", "plausible-cells"), ("literal", "tables-literal")]
+)
+def test_the_sweeps_base_reading_is_the_committed_table(reading, sweep_name):
+    # Two commands, one set of numbers: `coordlearn sweep` (the rebuilt plausible set, which
+    # holds the identified reading, and the literal one-at-a-time tables, its base reading)
+    # and `coordlearn reproduce` (data/results) ran the same 45 cells with the same seed.
+    # The sweep's summary is computed from its stored runs, which carry six
     # significant digits, so the two agree to that rounding, not to the last digit.
     import numpy as np
 
@@ -63,8 +66,9 @@ def test_the_sweeps_base_reading_is_the_committed_table(reading):
     from coordlearn.experiment.run_keys import reading_id
     from coordlearn.paths import data_dir
 
-    sweep = pd.read_csv(data_dir() / "sweep" / f"tables-{reading}" / "summary.csv")
+    sweep = pd.read_csv(data_dir() / "sweep" / sweep_name / "summary.csv")
     ours = sweep[sweep["reading_id"] == reading_id(get_reading(reading))]
+    ours = ours.drop_duplicates(["domain", "approach"])  # (a reading may be listed twice)
     ours = ours.drop(columns=["reading_id", "run_key"]).set_index(["domain", "approach"])
     ours = ours.sort_index()
     committed = pd.read_csv(results_dir(reading) / "summary.csv")

@@ -9,7 +9,7 @@ import pytest
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment import robot_cells as rc
 from coordlearn.experiment.grid_file import load_grid
-from coordlearn.experiment.readings import IDENTIFIED, LITERAL
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.experiment.run_keys import reading_id
 
 
@@ -46,20 +46,22 @@ def test_a_tie_of_mean_ranks_goes_to_the_lower_mean_z():
 
 
 def test_a_screen_grid_is_every_pair_around_its_base_written_from_the_literal_reading(tmp_path):
-    text = rc.screen_grid("identified", "MIT", IDENTIFIED)
+    text = rc.screen_grid("identified", "MIT", rc.base_reading("identified"))
     path = tmp_path / "cells.toml"
     path.write_text(text)
     grid = load_grid(path)
     assert grid.base == "literal" and grid.domains == ("MIT",) and grid.runs == rc.SCREEN_RUNS
     assert (grid.episodes, grid.window) == (rc.EPISODES, rc.WINDOW)
-    # the base is the identified reading, whatever IDENTIFIED becomes later
-    assert reading_id(grid.base_reading) == reading_id(IDENTIFIED)
+    # the base is the first identified reading (the screen's), whatever IDENTIFIED is now
+    assert reading_id(grid.base_reading) == reading_id(FIRST_IDENTIFIED)
     n = load_domain("MIT").n_cells
     readings = grid.readings()
     assert len(readings) == n * (n - 1) // 2
     # every reading is the base with MIT's cells changed, and nothing else
     for r in readings[:: max(1, len(readings) // 50)]:
-        again = IDENTIFIED.replace(robot_cells={**IDENTIFIED.robot_cells, **r.robot_cells})
+        again = FIRST_IDENTIFIED.replace(
+            robot_cells={**FIRST_IDENTIFIED.robot_cells, **r.robot_cells}
+        )
         assert reading_id(r) == reading_id(again)
     assert '"robot_cells.MIT" = "pairs"' in text and '"robot_cells.PTG"' in text
 

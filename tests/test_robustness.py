@@ -23,14 +23,14 @@ def test_the_committed_identified_screen():
     # 37 one-at-a-time readings of the open points and robot cells, 3 of MIT's 49-cell maps
     assert len(screen) == 40 and screen["name"].is_unique
     assert screen["name"].str.startswith("blocked_cells.MIT=").sum() == 3
-    assert "identified" in set(screen["name"])
+    assert "first-identified" in set(screen["name"])
     assert screen["mean_z"].is_monotonic_increasing
-    worst = robustness.worst_rows("screen-identified", "identified", n=2)
+    worst = robustness.worst_rows("screen-identified", "first-identified", n=2)
     assert worst["z"].is_monotonic_decreasing and len(worst) == 2
     # the Step metric changes no run: the two readings differ in the Step rows only
     both = [
         robustness.worst_rows("screen-identified", name, n=54)
-        for name in ("identified", "step_metric=max")
+        for name in ("first-identified", "step_metric=max")
     ]
     merged = both[0].merge(both[1], on=["domain", "approach", "column"], suffixes=("", "_max"))
     moved = merged[merged["ours"] != merged["ours_max"]]

@@ -20,7 +20,7 @@ from coordlearn.env.domains import load_domain
 from coordlearn.experiment import design, executors, grid_file, run_keys, run_store, sweep
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
-from coordlearn.experiment.readings import IDENTIFIED, reading_from_row
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED, reading_from_row
 from coordlearn.experiment.run_keys import SweepError, reading_id, run_key
 from coordlearn.experiment.run_store import read_runs
 from coordlearn.experiment.sweep import run_sweep
@@ -92,7 +92,7 @@ def test_the_example_grid_crosses_its_two_factors():
     # everything else is the identified reading's
     assert (
         readings[3].replace(name="identified").fields()
-        == IDENTIFIED.replace(swap_is_collision=False).fields()
+        == IDENTIFIED.replace(step_cap=1000, swap_is_collision=False).fields()
     )
 
 
@@ -240,7 +240,7 @@ def test_factor_names_plain_grouped_nested_and_declared_values(tmp_path):
 
 
 def test_robot_cells_factors_move_the_robots_of_that_domain_only(tmp_path):
-    text = grid_text(factors='"robot_cells.SUNY" = [[[1, 2], [7, 2]], [[3, 2], [8, 4]]]')
+    text = grid_text(factors='"robot_cells.SUNY" = [[[20, 1], [20, 7]], [[3, 2], [8, 4]]]')
     readings = load_grid(write(tmp_path, text)).readings()
     second = readings[1].domain("SUNY")
     assert second.starts == (second.cell(3, 2), second.cell(8, 4))
@@ -308,15 +308,17 @@ def test_pairs_enumerate_every_unordered_pair_of_cells_that_no_reading_blocks(tm
 def test_a_fixed_table_makes_any_reading_a_base(tmp_path):
     fixed = '[fixed]\nstep_cap = 250\n"baselines.tie_break" = "first"\n'
     fixed += '"robot_cells.SUNY" = [[7, 5], [13, 5]]\n'
-    text = grid_text(fixed, mode='"oat"', factors="initial_q = [0.0, 5.0]")
+    text = grid_text(
+        fixed, mode='"oat"', factors="initial_q = [0.0, 5.0]", base='"first-identified"'
+    )
     grid = load_grid(write(tmp_path, text))
-    base = IDENTIFIED.replace(
+    base = FIRST_IDENTIFIED.replace(
         step_cap=250,
         tie_break="first",
-        robot_cells={**IDENTIFIED.robot_cells, "SUNY": [[7, 5], [13, 5]]},
+        robot_cells={**FIRST_IDENTIFIED.robot_cells, "SUNY": [[7, 5], [13, 5]]},
     )
     assert grid.base_reading.fields() == base.fields()
-    assert grid.base_reading.name.startswith("identified+")
+    assert grid.base_reading.name.startswith("first-identified+")
     readings = grid.readings()
     assert [reading_id(r) for r in readings] == [
         reading_id(base),  # the base (initial_q 5.0 is its own value) and the one change
@@ -596,23 +598,23 @@ def test_one_at_a_time_changes_one_factor_from_the_base(tmp_path):
     path = tmp_path / "oat.toml"
     path.write_text(
         'domains = ["HG", "PTG"]\napproaches = ["IL"]\nruns = 2\nepisodes = 300\n'
-        'window = 100\nbase = "identified"\nmode = "oat"\n[factors]\n'
+        'window = 100\nbase = "first-identified"\nmode = "oat"\n[factors]\n'
         "step_cap = [250, 1000]\nswap_is_collision = [true, false]\n"
         '"robot_cells.PTG" = [[[6, 1], [7, 5]], [[0, 0], [6, 1]]]\n'
     )
     from coordlearn.experiment.grid_file import load_grid
-    from coordlearn.experiment.readings import IDENTIFIED
+    from coordlearn.experiment.readings import FIRST_IDENTIFIED
     from coordlearn.experiment.run_keys import reading_id
 
     readings = load_grid(path).readings()
     # the base, then only the values that differ from it (1000 and False are the base's)
     assert [r.name for r in readings] == [
-        "identified",
+        "first-identified",
         "step_cap=250",
         "swap_is_collision=True",
         "robot_cells.PTG=[[0, 0], [6, 1]]",
     ]
-    assert reading_id(readings[0]) == reading_id(IDENTIFIED)
+    assert reading_id(readings[0]) == reading_id(FIRST_IDENTIFIED)
     assert readings[1].departures[0] == "episodes are cut after T = 250 steps"
     assert "PTG" not in readings[3].robot_cells  # the map file's own cells: no departure
 

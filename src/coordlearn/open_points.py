@@ -59,8 +59,10 @@ class OpenPoint:
     invented: bool
 
     def describe(self, value: Any) -> str:
-        """The departure "this reading sets the point to ``value``" in words."""
-        return self.wording.format(self.labels.get(value, value))
+        """The departure "this reading sets the point to ``value``" in words; a rule the
+        paper does not state says so."""
+        text = self.wording.format(self.labels.get(value, value))
+        return f"{text} (an invented rule)" if self.invented else text
 
 
 def open_point(

@@ -362,11 +362,13 @@ def open_points_table(readings: Sequence[Reading]) -> pd.DataFrame:
 LITERAL = Reading("literal")
 LITERAL_DYNAMICS = LITERAL.dynamics
 
-# Chosen by the identification study (`coordlearn identify`): the best-scoring reading of
-# data/identification/readings.csv and, for the maps with reconstructed robot cells, the
-# best pair of data/identification/cells.csv.  tests/test_readings.py checks the agreement.
-IDENTIFIED = Reading(
-    "identified",
+# The first identification (`coordlearn identify`, the capped study of chapter 8): the
+# best-scoring reading of data/identification/readings.csv and, for the maps with
+# reconstructed robot cells, the best pair of data/identification/cells.csv.  The screens
+# of the multiverse centre on it (data/sweep/screen-identified.toml); tests/test_readings.py
+# checks the agreement.
+FIRST_IDENTIFIED = Reading(
+    "first-identified",
     LITERAL_DYNAMICS.replace(
         initial_q=5.0,
         swap_is_collision=False,
@@ -381,11 +383,42 @@ IDENTIFIED = Reading(
     },
 )
 
-READINGS: dict[str, Reading] = {"literal": LITERAL, "identified": IDENTIFIED}
+# The second identification (`coordlearn identify --stage pool`, after the robot-cell
+# study): the best reading of the rebuilt plausible set (data/sweep/plausible-cells) on the
+# 18 IL and JSAL rows by the mean rank over the three uncapped objectives; its robot cells
+# are plausible pairs of the exhaustive screen.  It keeps an invented rule (action_noise
+# 0.1: a move fails one time in ten), which the book labels.  tests/test_readings.py checks
+# it against data/identification/identified.csv.
+IDENTIFIED = Reading(
+    "identified",
+    LITERAL_DYNAMICS.replace(
+        step_cap=500,
+        swap_is_collision=False,
+        action_noise=0.1,
+        initial_q=4.0,
+        collision_update="bootstrap_next",
+        jsal_exploration="per_robot",
+        jsal_arrived="fixed",
+        baseline_trace=True,
+        step_metric="mean",
+    ),
+    robot_cells={
+        "MIT": ((0, 2), (14, 0)),
+        "PTG": ((7, 5), (9, 4)),
+        "CIT": ((0, 12), (9, 10)),
+        "SUNY": ((20, 1), (20, 7)),
+    },
+)
+
+READINGS: dict[str, Reading] = {
+    "literal": LITERAL,
+    "identified": IDENTIFIED,
+    "first-identified": FIRST_IDENTIFIED,
+}
 
 
 def get_reading(name: str) -> Reading:
-    """``literal`` or ``identified``."""
+    """``literal``, ``identified`` or ``first-identified``."""
     try:
         return READINGS[name.strip().lower()]
     except KeyError:

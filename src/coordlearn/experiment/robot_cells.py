@@ -100,10 +100,10 @@ def best_of_pool() -> tuple[Reading, pd.Series]:
 
 def base_reading(base: str) -> Reading:
     """A base of the screen by its name in :data:`BASES`."""
-    if base == "identified":
-        from coordlearn.experiment.readings import IDENTIFIED
+    if base == "identified":  # the screen ran around the first identification
+        from coordlearn.experiment.readings import FIRST_IDENTIFIED
 
-        return IDENTIFIED
+        return FIRST_IDENTIFIED
     if base == "best":
         return best_of_pool()[0]
     raise CellsError(f"unknown base {base!r}; choose from {', '.join(BASES)}")

@@ -15,7 +15,7 @@ import pandas as pd
 
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.experiment import identify
-from coordlearn.experiment.readings import IDENTIFIED
+from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED
 from coordlearn.experiment.reporting import paper_tables
 
 #: The study's candidates that switch the baselines to Q(lambda), and what each is compared
@@ -53,7 +53,7 @@ def q_lambda_check(readings: pd.DataFrame | None = None) -> QLambdaCheck:
         readings = identify.load_identification("readings")
     score = readings.set_index("candidate")["score"].astype(float)
     (lam, one), (lam0, one0) = Q_LAMBDA_PAIRS
-    best = identify.candidate_of(readings, IDENTIFIED.dynamics)
+    best = identify.candidate_of(readings, FIRST_IDENTIFIED.dynamics)
     name = f"{best}+q_lambda"
     combined = (name, float(score[name])) if name in score.index else None
     return QLambdaCheck(
@@ -61,7 +61,7 @@ def q_lambda_check(readings: pd.DataFrame | None = None) -> QLambdaCheck:
         zero=(float(score[lam0]), float(score[one0])),
         best=(best, float(score[best])),
         combined=combined,
-        used=bool(IDENTIFIED.dynamics.baseline_trace),
+        used=bool(FIRST_IDENTIFIED.dynamics.baseline_trace),
     )
 
 
@@ -95,8 +95,9 @@ def reconstructions() -> pd.DataFrame:
         rows.append(
             {
                 "what": f"{name} robot cells (identified reading)",
-                "source": "identification study, robot-cell stage",
-                "confidence": f"guessed: {tuple(pair[0])} and {tuple(pair[1])}, fitted to IL",
+                "source": "the robot-cell study (every pair screened; chapter 7)",
+                "confidence": f"{tuple(pair[0])} and {tuple(pair[1])}: a plausible pair, fitted "
+                "to IL and JSAL",
                 "cells": "",
             }
         )

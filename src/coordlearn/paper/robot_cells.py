@@ -29,6 +29,10 @@ Pair = tuple[tuple[int, int], tuple[int, int]]
 
 #: The colour of each base's plausible pairs in the figures.
 BASE_COLORS = {"identified": "#d62728", "best": "#1f77b4"}
+#: How the book names each base of the screen.
+BASE_LABELS = {"identified": "first identified", "best": "best of the pooled screen"}
+#: The colour of the identified reading's pair (the second identification's choice).
+CHOSEN_COLOR = "#ffbf00"
 
 
 def old_candidates(domain: str) -> list[Pair]:
@@ -65,10 +69,13 @@ def draw_pairs(
         ax.plot([x0, x1], [y0, y1], "o", color=color, ms=3.5, zorder=6)
 
 
-def plot_study(domain: str, plausible: pd.DataFrame | None = None) -> Figure:
+def plot_study(
+    domain: str, plausible: pd.DataFrame | None = None, chosen: Pair | None = None
+) -> Figure:
     """One panel per base: ``domain``'s cells coloured by the best ``mean_z`` (log scale) of
     the screened pairs that contain them, the base's plausible pairs as lines, the old
-    candidates as dashed grey lines with crosses."""
+    candidates as dashed grey lines with crosses, and ``chosen`` (the identified reading's
+    pair) as a thick gold line with stars."""
     dom = load_domain(domain)
     cells = rc.plausible_cells() if plausible is None else plausible
     tall = dom.height / max(dom.width, 1)
@@ -85,7 +92,7 @@ def plot_study(domain: str, plausible: pd.DataFrame | None = None) -> Figure:
             dom,
             heat=plotting.Heat(best, cmap="viridis_r", label="log10 best mean z", colorbar=True),
             show_robots=False,
-            title=f"{domain}, base: {base}",
+            title=f"{domain}, base: {BASE_LABELS[base]}",
         )
         for a, b in old:
             (x0, y0), (x1, y1) = _centre(a), _centre(b)
@@ -93,32 +100,39 @@ def plot_study(domain: str, plausible: pd.DataFrame | None = None) -> Figure:
             ax.plot([x0, x1], [y0, y1], "x", color="black", ms=5, zorder=6)
         mine = cells[(cells["base"] == base) & (cells["domain"] == domain)]
         draw_pairs(ax, list(mine["pair"]), BASE_COLORS[base])
+        if chosen is not None:
+            (x0, y0), (x1, y1) = _centre(chosen[0]), _centre(chosen[1])
+            ax.plot([x0, x1], [y0, y1], "-", color=CHOSEN_COLOR, lw=3.2, zorder=7)
+            ax.plot([x0, x1], [y0, y1], "*", color=CHOSEN_COLOR, mec="black", ms=11, zorder=8)
     handles = [
-        Line2D([], [], color=BASE_COLORS[b], marker="o", label=f"plausible ({b})") for b in rc.BASES
+        Line2D([], [], color=BASE_COLORS[b], marker="o", label=f"plausible ({BASE_LABELS[b]})")
+        for b in rc.BASES
     ] + [Line2D([], [], color="#7f7f7f", ls="--", marker="x", mec="black", label="old candidates")]
-    fig.legend(handles=handles, loc="outside lower center", ncol=3, frameon=False, fontsize=8)
+    if chosen is not None:
+        handles.append(
+            Line2D([], [], color=CHOSEN_COLOR, lw=3, marker="*", mec="black", label="identified")
+        )
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, frameon=False, fontsize=8)
     return fig
 
 
 def plausible_table(domain: str, plausible: pd.DataFrame | None = None) -> pd.DataFrame:
-    """The plausible pairs of ``domain`` (both bases) with their IL and JSAL Reward,
-    Collision and Step at 25 runs (seed 0), and the paper's row first."""
+    """The plausible pairs of ``domain`` (both bases), one row each, with their IL and JSAL
+    Reward, Collision and Step at 25 runs (seed 0, ``cells-rerun``), after the paper's row."""
     cells = rc.plausible_cells() if plausible is None else plausible
     mine = cells[cells["domain"] == domain]
     folder = rc.complete_folder(rc.RERUN)
     summary = pd.read_csv(folder / "summary.csv", dtype={"reading_id": str})
     summary = summary[summary["domain"] == domain]
     paper = paper_tables()
-    rows = []
-    for approach in mv.BASELINES:
-        p = paper[(paper["domain"] == domain) & (paper["approach"] == approach)].iloc[0]
-        rows.append(_row("paper", "", approach, p))
+    paper = paper[paper["domain"] == domain]
+    rows = [_row("paper", "", paper)]
     for _, c in mine.iterrows():
-        for approach in mv.BASELINES:
-            s = summary[
-                (summary["reading_id"] == c["reading_id"]) & (summary["approach"] == approach)
-            ]
-            rows.append(_row(c["base"], _pair_text(c["pair"]), approach, s.iloc[0]))
+        rows.append(
+            _row(
+                c["base"], _pair_text(c["pair"]), summary[summary["reading_id"] == c["reading_id"]]
+            )
+        )
     return pd.DataFrame(rows)
 
 
@@ -127,15 +141,17 @@ def _pair_text(pair: Pair) -> str:
     return f"({a},{b})-({c},{d})"
 
 
-def _row(base: str, pair: str, approach: str, s: pd.Series) -> dict[str, object]:
-    return {
-        "base": base,
-        "pair": pair,
-        "approach": approach,
-        "reward": float(s["reward"]),
-        "collision": float(s["collision_fraction"]),
-        "steps": float(s["steps"]),
-    }
+#: The columns of :func:`plausible_table` per approach (short: the table fits the page).
+_COLUMNS = {"reward": "reward", "collision_fraction": "coll.", "steps": "step"}
+
+
+def _row(base: str, pair: str, rows: pd.DataFrame) -> dict[str, object]:
+    out: dict[str, object] = {"base": base, "pair": pair}
+    for approach in mv.BASELINES:
+        (s,) = [r for _, r in rows.iterrows() if r["approach"] == approach]
+        for col, short in _COLUMNS.items():
+            out[f"{approach} {short}"] = float(s[col])
+    return out
 
 
 def held_out(summary: pd.DataFrame, domains: Sequence[str] = rc.MAPS) -> pd.DataFrame:
@@ -171,6 +187,8 @@ def held_out(summary: pd.DataFrame, domains: Sequence[str] = rc.MAPS) -> pd.Data
 
 __all__ = [
     "BASE_COLORS",
+    "BASE_LABELS",
+    "CHOSEN_COLOR",
     "cell_best",
     "draw_pairs",
     "held_out",
