@@ -1,13 +1,18 @@
 """The built book reads well in a browser with no network: every HTML page, opened in headless
 Chromium at a desktop width (1280 px), has its maths typeset by MathJax (served from the book
-itself), no broken internal link, no table or code block wider than the text column, every
-figure loaded, no JavaScript error, and needs nothing that is not in the build.
+itself), no broken internal link, no table, code block or equation wider than its column,
+every figure loaded and captioned with one number of its own, the book's figure and table
+numbers in the order of the page, no long table left unfolded, no printed ordering of numbers
+("a < b < c") that is false, no JavaScript error, and needs nothing that is not in the build.
 
 The book is built once for the module, from a copy of its sources in a temporary folder
 (never the repository's own ``_build/``), with ``-W`` like ``make book`` and without
 re-running the experiments: the chapters read the committed ``data/results`` of the copy.
 Chromium runs with every host name but 127.0.0.1 unresolvable (``tests/browser.py``), so what
 passes here renders offline.
+
+``$COORDLEARN_BOOK_HTML`` names the HTML folder of a book built beforehand, to check it instead
+of building one (for a chapter's author: build once, check as often as needed).
 
 Known overflows that only a chapter's content can fix are listed in ``KNOWN_OVERFLOWS``, one
 line of reason each: they do not fail the overflow test, and each is checked by an expected
@@ -135,6 +140,55 @@ MEASURE_PAGE = r"""
         longest, fit: Math.floor(longest * found.room / found.content), ...found});
     }
   }
+  // Every display equation: its typeset width against the room it has (the column or the box
+  // it sits in, less its number); MathJax's container scrolls what does not fit.
+  const equations = [];
+  for (const m of article.querySelectorAll("mjx-container[display='true']")) {
+    const box = m.closest(".math") || m.parentElement;
+    const inner = m.querySelector("mjx-math") || m;
+    const r = inner.getBoundingClientRect(), b = box.getBoundingClientRect();
+    const label = box.id || (box.closest("[id]") || {}).id || "";
+    if (m.scrollWidth > m.clientWidth + 1 || r.right > b.right + 1 || r.left < b.left - 1) {
+      equations.push({where: label, width: Math.round(r.width),
+                      room: Math.min(m.clientWidth, Math.round(b.width))});
+    }
+  }
+  // Captions and the texts that name the book's figures and tables where they are defined:
+  // figure captions, admonition titles (folded tables) and a paragraph's leading bold text.
+  const captions = [...article.querySelectorAll("figcaption")].map((c) => ({
+    text: text(c), sphinx: !!c.querySelector(".caption-number")}));
+  const names = [];
+  for (const el of article.querySelectorAll("figcaption, .admonition-title, p > strong")) {
+    if (el.tagName === "STRONG" &&
+        !el.parentElement.textContent.trim().startsWith(el.textContent.trim())) continue;
+    names.push({kind: el.tagName.toLowerCase(),
+                text: el.textContent.trim().replace(/\s+/g, " ").slice(0, 200)});
+  }
+  // Every image of the article, with the figure that holds it and that figure's caption.
+  const figures = [...article.querySelectorAll("img")].map((img) => {
+    const fig = img.closest("figure");
+    const cap = fig ? fig.querySelector("figcaption") : null;
+    return {src: img.getAttribute("src"), figure: !!fig,
+            caption: cap ? cap.textContent.trim().replace(/\s+/g, " ").slice(0, 80) : "",
+            images: fig ? fig.querySelectorAll("img").length : 0,
+            near: text((img.closest(".cell") || img.parentElement).previousElementSibling
+                       || img.parentElement)};
+  });
+  // Tables: their rows and height, and whether a reader has to open them (a dropdown).
+  const tables = [...article.querySelectorAll("table")].map((t) => ({
+    rows: t.rows.length, height: Math.round(t.getBoundingClientRect().height),
+    folded: !!t.parentElement.closest("details, .dropdown, .toggle-details"),
+    section: (t.parentElement.closest("[id]") || {}).id || "", opening: text(t.rows[0] || t)}));
+  // Printed orderings of numbers (a < b < c): every text of the article outside code and maths.
+  const orderings = [];
+  const walk = document.createTreeWalker(article, NodeFilter.SHOW_TEXT);
+  for (let node = walk.nextNode(); node; node = walk.nextNode()) {
+    const parent = node.parentElement;
+    if (!parent || parent.closest("pre, code, script, style, mjx-container, .math")) continue;
+    if (/\d\s*[<>]\s*[-−]?\d/.test(node.data)) {
+      orderings.push(node.data.replace(/\s+/g, " ").trim());
+    }
+  }
   const page = document.documentElement;
 
   return {
@@ -147,7 +201,7 @@ MEASURE_PAGE = r"""
       [...document.querySelectorAll("a[name]")].map((a) => a.name)),
     images: [...document.images].map((img) => ({
       src: img.getAttribute("src"), loaded: img.complete && img.naturalWidth > 0})),
-    overflows,
+    overflows, equations, captions, names, figures, tables, orderings,
     pageOverflow: page.scrollWidth > page.clientWidth + 1
       ? [page.scrollWidth, page.clientWidth] : null,
   };
@@ -166,7 +220,10 @@ def chromium() -> str:
 
 @pytest.fixture(scope="module")
 def html(tmp_path_factory: pytest.TempPathFactory, chromium: str) -> Path:
-    """The book built from a copy of its sources: the folder of its HTML pages."""
+    """The book built from a copy of its sources: the folder of its HTML pages (or the
+    folder that ``$COORDLEARN_BOOK_HTML`` names, built beforehand)."""
+    if os.environ.get("COORDLEARN_BOOK_HTML"):
+        return Path(os.environ["COORDLEARN_BOOK_HTML"])
     copy = tmp_path_factory.mktemp("book")
     for name in BUILD_FILES:
         shutil.copy2(ROOT / name, copy / name)
@@ -440,3 +497,163 @@ def test_known_overflow(site, page, section, opening):
         if (o["section"], o["opening"]) == (section, opening)
     ]
     assert not overflows, "\n".join(overflows)
+
+
+# -- figures, tables and equations ------------------------------------------------------------
+
+#: A label of the book's own: "Figure 6.1", "Table 6.A" (the paper's are "Fig. 6", "Table II").
+OWN_LABEL = re.compile(r"\b(Figure|Table) (\d+)\.([A-Z]+|\d+)\b")
+#: Sphinx's own numbering before a caption ("Fig. 13 ", "Table 2 ", "Listing 1 ").
+SPHINX_NUMBER = re.compile(r"^(?:Fig\.|Table|Listing) \d+(?:\.\d+)* ")
+#: A caption's own number at its start: the paper's ("Fig. 5 (a)") or the book's ("Figure 6.1").
+CAPTION_NUMBER = re.compile(r"^(?:Fig\. \d+|Figure \d+\.\d+)\b")
+#: Tables longer than this (rows, header included) or taller (px) must be folded away.
+LONG_TABLE_ROWS, TALL_TABLE_PX = 26, 1500
+NUMBER = r"[-−]?\d+(?:,\d{3})*(?:\.\d+)?%?"
+ORDERING = re.compile(rf"(?<![\w.,]){NUMBER}(?:\s*[<>]\s*{NUMBER})+(?![\w.])")
+
+
+def chapter_of(page: str) -> int | None:
+    match = re.match(r"(?:.*/)?(\d+)_", page)
+    return int(match.group(1)) if match else None
+
+
+def letters_value(letters: str) -> int:
+    """A -> 1, Z -> 26, AA -> 27 (the table letters of paper_numbers._letters)."""
+    value = 0
+    for ch in letters:
+        value = value * 26 + ord(ch) - ord("A") + 1
+    return value
+
+
+def defined_labels(page: dict[str, Any]) -> list[tuple[str, int, str]]:
+    """The book's own figure and table labels that a page defines, in the order of the page:
+    the label at the start of a caption or a folded table's title, and every label of a
+    paragraph's leading bold text ("Figure 10.1 ... and Table 10.A.")."""
+    found = []
+    for name in page["names"]:
+        text = SPHINX_NUMBER.sub("", name["text"])
+        if name["kind"] == "strong":
+            hits = list(OWN_LABEL.finditer(text))
+        else:
+            first = OWN_LABEL.match(text)
+            hits = [first] if first else []
+        found += [(m.group(1), int(m.group(2)), m.group(3)) for m in hits]
+    return found
+
+
+def label_problems(page: str, report: dict[str, Any]) -> list[str]:
+    """Labels out of order: on chapter N's page the tables are N.A, N.B, ... and the figures
+    N.1, N.2, ... in the order they appear, each once."""
+    chapter = chapter_of(page)
+    problems: list[str] = []
+    expected = {"Table": 1, "Figure": 1}
+    for kind, number, mark in defined_labels(report):
+        value = letters_value(mark) if kind == "Table" else int(mark)
+        name = f"{kind} {number}.{mark}"
+        due = _letters(expected[kind]) if kind == "Table" else str(expected[kind])
+        if chapter is not None and number != chapter:
+            problems.append(f"{name} on the page of chapter {chapter}")
+        elif value != expected[kind]:
+            problems.append(f"{name} where {kind} {chapter}.{due} comes next")
+        expected[kind] = value + 1
+    return problems
+
+
+def _letters(value: int) -> str:
+    """1 -> A, 26 -> Z, 27 -> AA (the inverse of :func:`letters_value`)."""
+    out = ""
+    while value:
+        value, r = divmod(value - 1, 26)
+        out = chr(ord("A") + r) + out
+    return out
+
+
+def ordering_problems(texts: list[str]) -> list[str]:
+    """Every printed chain "a < b < c" (or with ">") whose numbers do not stand in that order."""
+
+    def number(text: str) -> float:
+        return float(text.replace("−", "-").replace(",", "").rstrip("%"))
+
+    problems = []
+    for text in texts:
+        for chain in ORDERING.finditer(text):
+            parts = re.split(r"\s*([<>])\s*", chain.group(0))
+            values, signs = [number(v) for v in parts[::2]], parts[1::2]
+            for a, sign, b in zip(values, signs, values[1:]):
+                if not (a < b if sign == "<" else a > b):
+                    problems.append(f"{chain.group(0)!r} (in ...{text[:60]}...)")
+                    break
+    return problems
+
+
+def test_no_caption_carries_two_numbers(site):
+    # Sphinx's book-wide number before the book's own: "Fig. 13 Figure 8.1"
+    found = {
+        page: [
+            f"{c['text']!r}" for c in r["captions"] if c["sphinx"] or SPHINX_NUMBER.match(c["text"])
+        ]
+        for page, r in site.pages.items()
+    }
+    count = sum(map(len, found.values()))
+    assert not count, f"{count} captions with two numbers:\n" + failures(found)
+
+
+def test_no_equation_is_wider_than_its_column(site):
+    found = {
+        page: [f"#{e['where']}: {e['width']} px in {e['room']} px" for e in r["equations"]]
+        for page, r in site.pages.items()
+    }
+    count = sum(map(len, found.values()))
+    assert not count, (
+        f"{count} equations wider than their column (break them with aligned/split):\n"
+        + failures(found)
+    )
+
+
+def test_figure_and_table_letters_run_in_order(site):
+    found = {page: label_problems(page, r) for page, r in site.pages.items()}
+    count = sum(map(len, found.values()))
+    assert not count, f"{count} figure or table labels out of order:\n" + failures(found)
+
+
+def test_every_figure_has_a_caption_of_its_own(site):
+    found: dict[str, list[str]] = {}
+    for page, r in site.pages.items():
+        found[page] = [
+            f"{f['src']}: "
+            + (
+                f"no caption (after {f['near']!r})"
+                if not f["figure"] or not CAPTION_NUMBER.match(SPHINX_NUMBER.sub("", f["caption"]))
+                else f"one caption for {f['images']} images"
+            )
+            for f in r["figures"]
+            if not f["figure"]
+            or f["images"] > 1
+            or not CAPTION_NUMBER.match(SPHINX_NUMBER.sub("", f["caption"]))
+        ]
+    count = sum(map(len, found.values()))
+    assert not count, f"{count} figures without a caption of their own:\n" + failures(found)
+
+
+def test_long_tables_are_folded(site):
+    found = {
+        page: [
+            f"#{t['section']}: {t['rows']} rows, {t['height']} px: {t['opening'][:40]!r}"
+            for t in r["tables"]
+            if not t["folded"] and (t["rows"] > LONG_TABLE_ROWS or t["height"] > TALL_TABLE_PX)
+        ]
+        for page, r in site.pages.items()
+        if page.startswith("book/")  # not the index pages that extensions generate
+    }
+    count = sum(map(len, found.values()))
+    assert not count, (
+        f"{count} tables of more than {LONG_TABLE_ROWS - 1} rows or {TALL_TABLE_PX} px left "
+        "open (fold them in a dropdown):\n" + failures(found)
+    )
+
+
+def test_printed_orderings_hold(site):
+    found = {page: ordering_problems(r["orderings"]) for page, r in site.pages.items()}
+    count = sum(map(len, found.values()))
+    assert not count, f"{count} printed orderings that are false:\n" + failures(found)

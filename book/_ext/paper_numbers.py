@@ -15,7 +15,15 @@ is labelled once, in the chapter that derives it; other chapters refer to it wit
 The book's figures and tables are numbered in their captions by hand in the same scheme:
 "Fig. 1 (reconstructed)" for the paper's figures, "Figure 2.1 (the book's own)" for the
 book's own (numbered, so that they never look like one of the paper's figures), and "Table 2.A"
-for the book's tables (the paper's are Roman: Table II).
+for the book's tables (the paper's are Roman: Table II), letters and numbers in the order in
+which they appear on the page (``tests/test_book_browser.py`` checks it).
+
+sphinx-exercise and sphinx-proof switch Sphinx's ``numfig`` on for every build (their
+exercises need it), and with it Sphinx would put its own book-wide number before every
+caption ("Fig. 13 Figure 8.1", "Listing 2 ...").  :func:`own_numbers` therefore removes
+Sphinx's numbers of figures, tables and code blocks after they are assigned, and numbers the
+exercises per chapter instead of across the book: "Exercise 6.1", "Exercise 6.2", ... (the
+solutions' titles follow, as sphinx-exercise reads the same numbers).
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import string
 
 from docutils import nodes
 from sphinx.application import Sphinx
+from sphinx.environment import BuildEnvironment
 from sphinx.transforms import SphinxTransform
 
 PAPER_LABEL = re.compile(r"^eq-(\d+)(?:-.*)?$")
@@ -56,6 +65,27 @@ class PaperEquationNumbers(SphinxTransform):
             domain.equations[label] = (docname, number)
 
 
+#: Kinds of Sphinx's numbered nodes whose numbers the book does not show (its captions carry
+#: their own).
+UNNUMBERED = ("figure", "table", "code-block")
+
+
+def own_numbers(app: Sphinx, env: BuildEnvironment) -> list[str]:
+    """``env-get-updated`` handler, after Sphinx has assigned its numbers: drop the numbers
+    of figures, tables and code blocks, and number each chapter's exercises <chapter>.1,
+    <chapter>.2, ... in the order of the page (Sphinx numbers them across the book)."""
+    for docname, kinds in env.toc_fignumbers.items():
+        for kind in UNNUMBERED:
+            kinds.pop(kind, None)
+        exercises = kinds.get("exercise")
+        match = CHAPTER.search(docname)
+        if exercises and match:
+            chapter = int(match.group(1))
+            order = sorted(exercises, key=lambda node_id: exercises[node_id])
+            kinds["exercise"] = {node_id: (chapter, k + 1) for k, node_id in enumerate(order)}
+    return []
+
+
 def _letters(k: int) -> str:
     """0 -> A, 25 -> Z, 26 -> AA, ..."""
     out = ""
@@ -68,4 +98,6 @@ def _letters(k: int) -> str:
 
 def setup(app: Sphinx) -> dict[str, object]:
     app.add_transform(PaperEquationNumbers)
+    # after the toctree collector (priority 500), which assigns Sphinx's numbers
+    app.connect("env-get-updated", own_numbers, priority=900)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
