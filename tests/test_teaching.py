@@ -1,4 +1,4 @@
-"""The exercise helpers of the book's chapters 2 to 4 (coordlearn.paper.teaching)."""
+"""The exercise helpers of the book's chapters 2 to 5 (coordlearn.paper.teaching)."""
 
 import numpy as np
 import pytest
@@ -6,6 +6,7 @@ import pytest
 from coordlearn.env.domains import load_domain, parse_map
 from coordlearn.paper.teaching import (
     conflict_cells,
+    corridor_map_text,
     count_table,
     domain_sizes,
     hg_map_text,
@@ -76,3 +77,37 @@ def test_count_table_agrees_with_the_paper_except_mit():
     assert table.loc[table["agrees"] == "no", "domain"].tolist() == ["MIT"]
     cmu = table.set_index("domain").loc["CMU"]
     assert cmu["JSAL: N² / 16N²"] == "17,689 / 283,024" == cmu["JSAL (paper)"]
+
+
+def test_the_corridor_of_the_worked_example():
+    d = parse_map(corridor_map_text(5))
+    assert d.n_cells == 5 and d.height == 1 and d.width == 5
+    assert d.starts == (0, 4) and d.goals == (4, 0)  # each robot's goal is the other's start
+    with pytest.raises(ValueError):
+        corridor_map_text(1)
+
+
+def test_algorithm3_by_hand_follows_equations_11_to_14():
+    from coordlearn.paper.teaching import algorithm3_by_hand
+
+    d = parse_map(corridor_map_text(5))
+    decay = 0.95**0.8
+    t = algorithm3_by_hand(d, [([0, 1, 2], 2), ([0, 1, 2, 3], 3)], decay).set_index(
+        ["collision", "cell"]
+    )
+    f = lambda u, k: np.exp(-0.5 * (u - k) ** 2) / np.sqrt(2 * np.pi)  # noqa: E731, eq. (11)
+    # the first collision: trace 1 on the trajectory, psi = trace * f, xi = 1 - psi / max psi
+    for k in range(5):
+        trace = 1.0 if k <= 2 else 0.0
+        assert t.loc[(1, k), "trace"] == pytest.approx(trace)
+        assert t.loc[(1, k), "psi"] == pytest.approx(trace * f(2, k))
+        assert t.loc[(1, k), "xi"] == pytest.approx(1 - trace * f(2, k) / f(2, 2))
+    # the second: decayed traces plus 1 on the new trajectory, psi accumulates
+    for k in range(5):
+        trace = decay * (1.0 if k <= 2 else 0.0) + (1.0 if k <= 3 else 0.0)
+        psi = (1.0 if k <= 2 else 0.0) * f(2, k) + trace * f(3, k)
+        assert t.loc[(2, k), "trace"] == pytest.approx(trace)
+        assert t.loc[(2, k), "psi"] == pytest.approx(psi)
+    top = t.loc[2, "psi"].max()
+    assert t.loc[(2, 2), "xi"] == 0.0 and top == pytest.approx(t.loc[(2, 2), "psi"])
+    assert t.loc[(2, 3), "xi"] == pytest.approx(1 - t.loc[(2, 3), "psi"] / top)

@@ -10,6 +10,10 @@ Two kinds of files:
   full-protocol results that the book reads (``results/<reading>/``) and the identification
   study (``identification/``).  ``$COORDLEARN_DATA`` names another such folder; without it,
   the ``data/`` folder of the checkout this package is imported from, else ``./data``.
+
+Where none is found (a chapter run where only the package is installed), the book's chapters
+compute a small classroom version of the results into :func:`classroom_dir`
+(:mod:`coordlearn.paper.classroom`).
 """
 
 from __future__ import annotations
@@ -58,3 +62,14 @@ def results_dir(reading: str) -> Path:
 def identification_dir() -> Path:
     """The committed identification study (``coordlearn identify``)."""
     return data_dir() / "identification"
+
+
+def classroom_dir() -> Path:
+    """Where the chapters keep the classroom-size results they compute when the committed ones
+    are absent: ``$COORDLEARN_CLASSROOM``, else ``coordlearn/classroom`` in the user's cache
+    folder (``$XDG_CACHE_HOME`` or ``~/.cache``)."""
+    env = os.environ.get("COORDLEARN_CLASSROOM")
+    if env:
+        return Path(env)
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "coordlearn" / "classroom"

@@ -1,7 +1,8 @@
 """Ours beside the paper's: Tables II and III side by side, and Section V's claims checked by code.
 
 The committed results live in ``data/results/<reading>/`` (written by ``coordlearn
-reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
+reproduce``; where they are absent, a classroom version, :mod:`coordlearn.paper.classroom`);
+the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
 Every claim of Section V is one :class:`Claim` of :data:`CLAIMS`: its text, where the paper
 makes it, its criterion, a check from the :class:`Evidence` of a summary table (and, for
 Fig. 7's claims, the independent degrees) to a verdict, and an explanation of that verdict.
@@ -22,8 +23,8 @@ from scipy import stats
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.classroom import results_dir
 from coordlearn.params import Parameters
-from coordlearn.paths import results_dir
 
 READING_NAMES = ("literal", "identified")
 
@@ -147,9 +148,11 @@ class Claim:
 # ..................................................................... the checks
 
 
-def _idl_beats_il(e: Evidence) -> tuple[bool, str]:
+def _idl_beats_il(
+    e: Evidence, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
+) -> tuple[bool, str]:
     t = e.table
-    doms = [d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY"]
+    doms = [d for d in domains if d != "SUNY"]
     parts, ok = [], True
     for d in doms:
         a, b = _value(t, d, "IDL", "reward"), _value(t, d, "IL", "reward")
@@ -196,24 +199,27 @@ def _jsal_cmu(e: Evidence) -> tuple[bool, str]:
     return a < b - 5.0, f"JSAL {a:.2f} vs IL {b:.2f}"
 
 
-def _jsal_size(e: Evidence) -> tuple[bool, str]:
-    doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
-    reward = [_value(e.table, d, "JSAL", "reward") for d in doms]
+def _jsal_size(
+    e: Evidence, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
+) -> tuple[bool, str]:
+    size = [_value(e.table, d, "JSAL", "q_values") for d in domains]
+    reward = [_value(e.table, d, "JSAL", "reward") for d in domains]
     rho = stats.spearmanr(size, reward).statistic
-    return bool(rho < 0), f"Spearman rho(Q values, reward) = {rho:+.2f} over the nine maps"
+    maps = "the nine maps" if len(domains) == 9 else ", ".join(domains)
+    return bool(rho < 0), f"Spearman rho(Q values, reward) = {rho:+.2f} over {maps}"
 
 
-def _q_share(t: pd.DataFrame) -> dict[str, float]:
+def _q_share(
+    t: pd.DataFrame, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
+) -> dict[str, float]:
     """Per map: IDL's Q values as a share of JSAL's."""
-    return {
-        d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values")
-        for d in SMALL_DOMAINS + LARGE_DOMAINS
-    }
+    return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in domains}
 
 
-def _idl_q_share(e: Evidence) -> tuple[bool, str]:
-    share = _q_share(e.table)
+def _idl_q_share(
+    e: Evidence, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
+) -> tuple[bool, str]:
+    share = _q_share(e.table, domains)
     return (
         all(s < 0.05 for s in share.values()),
         f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})",
@@ -231,12 +237,21 @@ def _idl_q_below_cl(e: Evidence) -> tuple[bool, str]:
     return bool(ok), "; ".join(parts)
 
 
+def _relation(a: float, b: float, digits: int = 1) -> str:
+    """``a`` and ``b`` with the sign that holds between them as printed ("12.5 < 17.1")."""
+    x, y = round(a, digits), round(b, digits)
+    sign = "<" if x < y else ">" if x > y else "="
+    return f"{a:.{digits}f} {sign} {b:.{digits}f}"
+
+
 def _step_order(e: Evidence) -> tuple[bool, str]:
     parts, ok = [], True
     for d in SMALL_DOMAINS:
         il, idl, js = (_value(e.table, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
         ok &= il < idl < js
-        parts.append(f"{d} {il:.1f} < {idl:.1f} < {js:.1f}")
+        # the signs that hold, so the numbers never print a false ordering
+        middle = _relation(idl, js).split(" ", 1)[1]
+        parts.append(f"{d} IL, IDL, JSAL: {_relation(il, idl)} {middle}")
     return bool(ok), "; ".join(parts)
 
 
@@ -437,9 +452,9 @@ def _why_step_order(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
         if not il < idl:
-            parts.append(f"{d}: IL's {il:.1f} > IDL's {idl:.1f}")
+            parts.append(f"{d}: IL's {il:.1f} ≥ IDL's {idl:.1f}")
         if not idl < js:
-            parts.append(f"{d}: JSAL's {js:.1f} < IDL's {idl:.1f}")
+            parts.append(f"{d}: JSAL's {js:.1f} ≤ IDL's {idl:.1f}")
     js_ratio = [
         _value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS
     ]
@@ -609,6 +624,23 @@ CLAIMS: tuple[Claim, ...] = (
         needs_degrees=True,
     ),
 )
+
+
+#: The claims whose criterion spans Tables II and III, with the check restricted to some maps:
+#: a table of the paper is judged only by what is claimed about its own maps (Table 8.B).
+SPANNING_CHECKS: dict[str, Callable[[Evidence, tuple[str, ...]], tuple[bool, str]]] = {
+    "idl_beats_il": _idl_beats_il,
+    "jsal_worse_when_larger": _jsal_size,
+    "idl_q_share": _idl_q_share,
+}
+
+
+def check_on_maps(key: str, e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
+    """A claim's check on some maps only: the criterion of a claim that spans both tables
+    (:data:`SPANNING_CHECKS`) applied to ``domains``, any other claim's check as it is."""
+    if key in SPANNING_CHECKS:
+        return SPANNING_CHECKS[key](e, domains)
+    return get_claim(key).check(e)
 
 
 def get_claim(key: str) -> Claim:

@@ -25,7 +25,7 @@ from matplotlib.patches import FancyArrowPatch
 from coordlearn.env.domains import SMALL_DOMAINS
 from coordlearn.experiment.readings import get_reading
 from coordlearn.learners import approach_names, get_spec
-from coordlearn.paper import plotting
+from coordlearn.paper import classroom, plotting
 from coordlearn.paper.compare import READING_NAMES, load_degrees, results_dir
 
 #: The paper's five approaches, in the order of Tables II and III (from the registry).
@@ -59,6 +59,51 @@ def load_curves(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     return pd.read_csv(Path(folder or results_dir(reading)) / "curves.csv")
 
 
+def window_column(reading: str) -> str:
+    """The name of :func:`fig5`'s column of the averaged last episodes ("last 2000" at the
+    paper's protocol)."""
+    return f"last {classroom.size_of(reading).window}"
+
+
+#: The approaches that the paper's claims about the learning curves compare (IDL with JSAL
+#: and CL): a zoomed panel's y axis is fitted to them, and IL, far below on most maps, is
+#: noted at the panel's edge when it falls outside.
+ZOOM_FOCUS = ("CL1", "CL2", "IDL", "JSAL")
+
+
+def _draw_curves(ax, curves: pd.DataFrame, dom: str, approaches: Sequence[str], first: int) -> None:
+    """The learning curves of one map from episode ``first`` on; from a later episode (a zoom)
+    the y axis is fitted to the curves of :data:`ZOOM_FOCUS`."""
+    low, high, means = np.inf, -np.inf, {}
+    for a in approaches:
+        c = curves[(curves["domain"] == dom) & (curves["approach"] == a)].sort_values("episode")
+        c = c[c["episode"] > first]
+        if c.empty:
+            continue
+        ax.plot(c["episode"], c["reward"], lw=1.1, label=a, **plotting.approach_line(a))
+        means[a] = float(c["reward"].mean())
+        if a in ZOOM_FOCUS or not set(ZOOM_FOCUS) & set(approaches):
+            low, high = min(low, float(c["reward"].min())), max(high, float(c["reward"].max()))
+    if first and np.isfinite(low):
+        pad = 0.08 * max(high - low, 0.5)
+        ax.set_ylim(low - pad, high + pad)
+        outside = [a for a, m in means.items() if not low - pad <= m <= high + pad]
+        for k, a in enumerate(outside):
+            below = means[a] < low
+            ax.annotate(
+                f"{a} {'below' if below else 'above'}: {means[a]:.1f}",
+                xy=(0.01, 0.03 + 0.12 * k if below else 0.97 - 0.12 * k),
+                xycoords="axes fraction",
+                ha="left",
+                va="bottom" if below else "top",
+                fontsize=8,
+                color=plotting.approach_line(a)["color"],
+                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85),
+                zorder=5,
+            )
+    ax.grid(alpha=0.3)
+
+
 def fig5(
     domains: Sequence[str] = SMALL_DOMAINS,
     readings: Sequence[str] = READING_NAMES,
@@ -67,47 +112,69 @@ def fig5(
     folders: dict[str, str | Path] | None = None,
     width: float = 7.5,
     panel_height: float = 2.4,
+    zoom: bool = True,
 ) -> tuple[Figure, pd.DataFrame]:
-    """Learning curves: one row of panels per reading, one panel per domain.
+    """Learning curves: one row of panels per reading, one panel per domain; with ``zoom``,
+    under each row a second one of the averaged last episodes (the last 2,000 at the paper's
+    protocol), whose y axis is fitted to them so that the gaps the claims are about show.
 
     Returns the figure and a table with one row per (reading, domain, approach) and one
-    column per checkpoint episode (the mean reward of the bin of episodes ending there), plus
-    ``last 2000``, the mean of the bins over the last 2,000 episodes.
+    column per checkpoint episode (the mean reward of the bin of episodes ending there; the
+    checkpoints that the runs reach), plus ``last 2000`` (:func:`window_column`), the mean of
+    the bins over the averaged last episodes.
     """
-    fig, axes = plotting.new_figure(
-        width, panel_height * len(readings), len(readings), len(domains)
-    )
+    per_reading = 2 if zoom else 1
+    heights = [panel_height, 0.8 * panel_height] if zoom else [panel_height]
+    fig, axes = _curve_axes(width, heights, len(readings), len(domains))
     letters = "abcdefghij"
     rows = []
     for i, reading in enumerate(readings):
         curves = load_curves(reading, _folder(reading, folders))
         last_episode = int(curves["episode"].max())
+        window = classroom.size_of(reading).window
         for j, dom in enumerate(domains):
-            ax = axes[i, j]
-            for a in approaches:
-                c = curves[(curves["domain"] == dom) & (curves["approach"] == a)].sort_values(
-                    "episode"
-                )
-                if c.empty:
-                    continue
-                ax.plot(c["episode"], c["reward"], color=approach_color(a), lw=1.0, label=a)
-                row: dict[str, object] = {"reading": reading, "domain": dom, "approach": a}
-                for e in checkpoints:
-                    hit = c[c["episode"] == e]
-                    row[str(e)] = float(hit["reward"].iloc[0]) if len(hit) else float("nan")
-                tail = c[c["episode"] > last_episode - 2000]
-                row["last 2000"] = float(tail["reward"].mean())
-                rows.append(row)
             panel = letters[j] if len(domains) > 1 else letters[3]
+            ax = axes[per_reading * i, j]
+            _draw_curves(ax, curves, dom, approaches, 0)
             ax.set_title(f"({panel}) {dom}, {reading}")
-            ax.set_xlabel("episode")
+            ax.axhline(0.0, color="black", lw=0.5, alpha=0.5)
             if j == 0:
                 ax.set_ylabel("reward per episode")
-            ax.axhline(0.0, color="black", lw=0.5, alpha=0.5)
-            ax.grid(alpha=0.3)
+            if zoom:
+                ax.axvspan(last_episode - window, last_episode, color="#dddddd", alpha=0.5, lw=0)
+                low = axes[per_reading * i + 1, j]
+                _draw_curves(low, curves, dom, approaches, last_episode - window)
+                low.set_title(f"({panel}) {dom}, {reading}: the last {window:,}", fontsize=9)
+                if j == 0:
+                    low.set_ylabel("reward (zoom)")
+            axes[per_reading * i + per_reading - 1, j].set_xlabel("episode")
+            for a in approaches:
+                c = curves[(curves["domain"] == dom) & (curves["approach"] == a)]
+                if c.empty:
+                    continue
+                row: dict[str, object] = {"reading": reading, "domain": dom, "approach": a}
+                for e in checkpoints:
+                    if e > last_episode:
+                        continue
+                    hit = c[c["episode"] == e]
+                    row[str(e)] = float(hit["reward"].iloc[0]) if len(hit) else float("nan")
+                tail = c[c["episode"] > last_episode - window]
+                row[f"last {window}"] = float(tail["reward"].mean())
+                rows.append(row)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
     return fig, pd.DataFrame(rows)
+
+
+def _curve_axes(
+    width: float, heights: list[float], n_readings: int, n_domains: int
+) -> tuple[Figure, np.ndarray]:
+    ratios = heights * n_readings
+    fig = Figure(figsize=(width, sum(ratios) + 0.4), layout="constrained")
+    axes = fig.subplots(
+        len(ratios), n_domains, squeeze=False, gridspec_kw={"height_ratios": ratios}
+    )
+    return fig, axes
 
 
 # --------------------------------------------------------------------------- Fig. 6
@@ -339,6 +406,7 @@ def top_cells(table: pd.DataFrame, k: int = 3) -> pd.DataFrame:
 __all__ = [
     "APPROACHES",
     "approach_color",
+    "window_column",
     "CHECKPOINTS",
     "HG_DOORWAY",
     "fig5",
@@ -353,8 +421,8 @@ __all__ = [
 
 # --------------------------------------------------------------------------- Figure 8.1
 
-#: Colours of Figure 8.1: the identified reading, the literal one, every other candidate.
-SCORE_COLORS = {"identified": "#ff7f0e", "literal": "#d62728", "other": "#1f77b4"}
+#: Colours of the identification study's figure: the readings' colours of every figure.
+SCORE_COLORS = {k: plotting.reading_color(k) for k in ("identified", "literal", "other")}
 
 
 def fig8a(

@@ -34,6 +34,18 @@ from coordlearn.env.domains import ACTIONS, OFFSETS, Domain  # noqa: E402
 
 #: Colours of robot 1 and robot 2 (colour-blind safe pair from the tab10 palette).
 ROBOT_COLORS = ("#1f77b4", "#d62728")
+#: The one colour of each reading in every figure of the book (Okabe-Ito colours, apart from
+#: the approaches' colours of the registry): the identified and the literal reading, the best
+#: reading of a screen, and every other reading.
+READING_COLORS = {
+    "identified": "#0072b2",
+    "literal": "#d55e00",
+    "best": "#cc79a7",
+    "other": "#999999",
+}
+#: Line styles of the approaches whose colours are close (the colours themselves are the
+#: registry's, :func:`approach_line`).
+APPROACH_LINESTYLES = {"CL1": (0, (5, 1.5)), "CL2": (0, (1.5, 1.2))}
 BLOCKED_COLOR = "#4a4a4a"
 WALL_COLOR = "black"
 GRID_COLOR = "#c8c8c8"
@@ -49,6 +61,20 @@ STYLE: dict[str, Any] = {
     "svg.hashsalt": "coordlearn",
     "image.cmap": "viridis",
 }
+
+
+def reading_color(name: str) -> str:
+    """The colour of a reading in every figure: the identified or the literal one, ``best``,
+    or (any other name) the colour of the other readings."""
+    return READING_COLORS.get(name, READING_COLORS["other"])
+
+
+def approach_line(name: str) -> dict[str, Any]:
+    """How an approach's curve is drawn in every figure: its colour from the registry
+    (:func:`coordlearn.learners.get_spec`) and a line style that tells CL1 from CL2."""
+    from coordlearn.learners import get_spec
+
+    return {"color": get_spec(name).color, "linestyle": APPROACH_LINESTYLES.get(name, "-")}
 
 
 def setup() -> None:
@@ -89,6 +115,8 @@ def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}", ind
     """
     from IPython.display import Markdown
 
+    from coordlearn.paper import classroom
+
     df = frame.reset_index() if index else frame
     cols = [str(c) for c in df.columns]
 
@@ -106,6 +134,8 @@ def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}", ind
     ]
     for row in df.itertuples(index=False):
         lines.append("| " + " | ".join(fmt(c, v) for c, v in zip(cols, row)) + " |")
+    if classroom.active():  # the chapter shows classroom numbers: every table says so
+        lines += ["", f"*{classroom.label()}*"]
     return Markdown("\n".join(lines))
 
 
@@ -319,7 +349,10 @@ def draw_domain(
                     )
                 )
 
-    if show_robots:
+    callouts_above = False
+    if show_robots and size < MIN_LABEL_SIZE:
+        callouts_above = _robot_callouts(ax, domain)
+    elif show_robots:
         labels: dict[int, list[tuple[str, str, str]]] = {}
         for k in (0, 1):
             labels.setdefault(domain.starts[k], []).append((f"R{k + 1}", ROBOT_COLORS[k], "bold"))
@@ -355,8 +388,67 @@ def draw_domain(
     for spine in ax.spines.values():
         spine.set_visible(False)
     if title is not None:
-        ax.set_title(title)
+        ax.set_title(title, pad=20 if callouts_above else None)
     return mappable
+
+
+#: The smallest font (points) of a robot's label inside its cell; on maps whose cells are
+#: smaller, the labels go beside the map (:func:`_robot_callouts`).
+MIN_LABEL_SIZE = 9.0
+
+
+def _robot_callouts(ax: Axes, domain: Domain) -> bool:
+    """Mark the robots' cells on a map too fine for labels inside them: each start and goal
+    cell framed in its robot's colour (dashed for a goal), and one label per cell ("R1 / G2")
+    beside the map, at the nearer of its top and bottom edges, with a line to the cell.
+    Returns whether a label sits above the map (the title then needs more room)."""
+    any_above = False
+    marks: dict[int, list[tuple[str, str, str]]] = {}
+    for k in (0, 1):
+        marks.setdefault(domain.starts[k], []).append((f"R{k + 1}", ROBOT_COLORS[k], "-"))
+    shared = domain.goals[0] == domain.goals[1]
+    for k in (0,) if shared else (0, 1):
+        color = "black" if shared else ROBOT_COLORS[k]
+        marks.setdefault(domain.goals[k], []).append(("G" if shared else f"G{k + 1}", color, "--"))
+    placed: dict[bool, list[int]] = {True: [], False: []}  # label columns above and below
+    room = max(6, domain.width // 4)  # cells between two labels on one side
+    for s, items in marks.items():
+        r, c = (int(x) for x in domain.coords[s])
+        for i, (_, color, style) in enumerate(items):
+            inset = 0.04 + 0.14 * i
+            ax.add_patch(
+                Rectangle(
+                    (c + inset, r + inset),
+                    1 - 2 * inset,
+                    1 - 2 * inset,
+                    fill=False,
+                    edgecolor=color,
+                    linestyle=style,
+                    linewidth=1.8,
+                    zorder=7,
+                )
+            )
+        above = r < domain.height / 2
+        if any(abs(c - x) < room for x in placed[above]):
+            above = not above  # the nearer side is taken: the other one
+        placed[above].append(c)
+        any_above |= above
+        ax.annotate(
+            " / ".join(text for text, _, _ in items),
+            xy=(c + 0.5, r + (0.0 if above else 1.0)),
+            xytext=(c + 0.5, 1.01 if above else -0.01),
+            textcoords=ax.get_xaxis_transform(),  # x in cells, y in the axes' height
+            ha="center",
+            va="bottom" if above else "top",
+            fontsize=9,
+            fontweight="bold",
+            color=items[0][1],
+            annotation_clip=False,
+            arrowprops=dict(arrowstyle="-", color="black", lw=0.8, shrinkA=0, shrinkB=0),
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9),
+            zorder=9,
+        )
+    return any_above
 
 
 def draw_domains(
@@ -629,7 +721,11 @@ def plot_lemma_check(
 
 __all__ = [
     "ACTIONS",
+    "APPROACH_LINESTYLES",
+    "READING_COLORS",
     "ROBOT_COLORS",
+    "approach_line",
+    "reading_color",
     "Heat",
     "draw_domain",
     "draw_domains",

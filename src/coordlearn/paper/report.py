@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment import identify
 from coordlearn.experiment.readings import IDENTIFIED
 from coordlearn.experiment.reporting import paper_tables
@@ -154,6 +154,14 @@ ARTEFACT_CLAIMS: dict[str, tuple[str, ...]] = {
     "Fig. 7": ("dependence_at_doorways", "dependence_lower_tr"),
 }
 
+#: The maps each table is about: a claim that spans both tables (``IDL outperforms IL``) is
+#: judged, for one table, on that table's maps only
+#: (:func:`coordlearn.paper.compare.check_on_maps`).
+ARTEFACT_MAPS: dict[str, tuple[str, ...]] = {
+    "Table II": SMALL_DOMAINS,
+    "Table III": LARGE_DOMAINS,
+}
+
 
 def _verdict(held: int, total: int) -> str:
     if held == total:
@@ -161,24 +169,35 @@ def _verdict(held: int, total: int) -> str:
     return "partly" if held else "not reproduced"
 
 
-def claim_verdicts(claims: pd.DataFrame, reading: str = "identified") -> pd.DataFrame:
+def claim_verdicts(
+    claims: pd.DataFrame, reading: str = "identified", summary: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """Per result table and figure of :data:`ARTEFACT_CLAIMS`: how many of its claims hold
     under ``reading`` (``claims``: a :func:`coordlearn.paper.compare.evaluate_claims` table),
-    the verdict, and the claims that fail."""
-    from coordlearn.paper.compare import get_claim
+    the verdict, and the claims that fail.  With the reading's ``summary``, a claim that spans
+    both tables is judged for each table on its own maps (:data:`ARTEFACT_MAPS`)."""
+    from coordlearn.paper.compare import SPANNING_CHECKS, Evidence, check_on_maps, get_claim
 
     by_text = claims.set_index("claim")
     rows = []
     for artefact, keys in ARTEFACT_CLAIMS.items():
-        texts = [get_claim(k).text for k in keys]
-        held = [t for t in texts if by_text.loc[t, reading] == "holds"]
-        failed = [t for t in texts if t not in held]
+        held: list[str] = []
+        failed: list[str] = []
+        for key in keys:
+            text = get_claim(key).text
+            maps = ARTEFACT_MAPS.get(artefact)
+            if summary is not None and maps is not None and key in SPANNING_CHECKS:
+                ok, _ = check_on_maps(key, Evidence(summary, pd.DataFrame(), reading), maps)
+                text = f"{text} (on {', '.join(maps)})"
+            else:
+                ok = by_text.loc[text, reading] == "holds"
+            (held if ok else failed).append(text)
         rows.append(
             {
                 "artefact": artefact,
                 "claims holding": len(held),
-                "claims": len(texts),
-                "verdict": _verdict(len(held), len(texts)),
+                "claims": len(keys),
+                "verdict": _verdict(len(held), len(keys)),
                 "failing": "; ".join(failed) or "none",
             }
         )
@@ -191,6 +210,21 @@ def _claims_why(verdicts: pd.DataFrame, artefact: str) -> tuple[str, str]:
     if row["failing"] != "none":
         why += f"; failing: {row['failing']}"
     return str(row["verdict"]), why
+
+
+def farthest_reward(summary: pd.DataFrame, domains: tuple[str, ...]) -> str:
+    """The row of these maps whose reward lies farthest from the paper's, in the paper's 95%
+    half-widths (z, floored as in the identification study), in words."""
+    paper = paper_tables()
+    rows = paper[paper["domain"].isin(domains)]
+    merged = rows.merge(summary, on=["domain", "approach"], suffixes=("_paper", ""))
+    unit = np.maximum(merged["reward_ci95_paper"], identify.FLOORS["reward"])
+    z = (merged["reward"] - merged["reward_paper"]).abs() / unit
+    worst = merged.loc[z.idxmax()]
+    return (
+        f"farthest: {worst['domain']} {worst['approach']} earns {worst['reward']:.2f} against "
+        f"the paper's {worst['reward_paper']:.2f}"
+    )
 
 
 def _maps_why(names: tuple[str, ...]) -> str:
@@ -208,7 +242,6 @@ def _maps_why(names: tuple[str, ...]) -> str:
 def idl_ahead_early(reading: str, episode: int = 500) -> list[str]:
     """The small maps on which IDL's learning curve (``curves.csv``) is above JSAL's at
     ``episode``: the paper's "IDL converges more quickly than JSAL at the beginning"."""
-    from coordlearn.env.domains import SMALL_DOMAINS
     from coordlearn.paper.figures import load_curves
 
     curves = load_curves(reading)
@@ -219,8 +252,6 @@ def idl_ahead_early(reading: str, episode: int = 500) -> list[str]:
 def _fig5_why(by_claim: pd.DataFrame, reading: str) -> tuple[str, str]:
     """Fig. 5's three statements: IDL ahead of JSAL at episode 500 on HG, TTG and TR (a-c),
     IDL then near JSAL (the claim idl_near_jsal), JSAL degrading in CMU (d)."""
-    from coordlearn.env.domains import SMALL_DOMAINS
-
     ahead = idl_ahead_early(reading)
     table = by_claim.set_index("artefact")
     near = "IDL comes near JSAL in the small domains" not in table.loc["Table II", "failing"]
@@ -252,9 +283,7 @@ def verdicts(
     not reproduced, or (for the inputs) reconstructed, with the reason, computed from the
     claims (``claims``: :func:`coordlearn.paper.compare.evaluate_claims`), the reading's
     ``summary`` and the Fig. 6 table of :func:`coordlearn.paper.figures.fig6`."""
-    from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
-
-    by_claim = claim_verdicts(claims, reading)
+    by_claim = claim_verdicts(claims, reading, summary)
     base, new = ("IL", "JSAL"), ("CL1", "CL2", "IDL")
 
     def fit_text(domains: tuple[str, ...]) -> str:
@@ -269,9 +298,10 @@ def verdicts(
     rows.append(("Fig. 2", "reconstructed", _maps_why(SMALL_DOMAINS)))
     rows.append(("Fig. 3", "redrawn", "an illustration; drawn from one learned IDL run"))
     rows.append(("Fig. 4", "reconstructed", _maps_why(LARGE_DOMAINS)))
-    for table, domains in (("Table II", SMALL_DOMAINS), ("Table III", LARGE_DOMAINS)):
+    for table, domains in ARTEFACT_MAPS.items():
         verdict, why = _claims_why(by_claim, table)
-        rows.append((table, verdict, f"{why}; {fit_text(domains)}"))
+        far = farthest_reward(summary, domains)
+        rows.append((table, verdict, f"{why}; {fit_text(domains)}; {far}"))
     verdict, why = _fig5_why(by_claim, reading)
     rows.append(("Fig. 5", verdict, why))
     il_most = fig6_il_collides_most(fig6_moves)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -108,12 +108,13 @@ def score_curve(
 ) -> Figure:
     """A specification curve of the fit: every reading's score under each objective, each
     objective's readings sorted from best to worst, with the named readings marked (name ->
-    colour; ``labels`` gives a legend entry other than the name)."""
+    colour, e.g. :func:`coordlearn.paper.plotting.reading_color`; ``labels`` gives a legend
+    entry other than the name)."""
     fig, axes = plotting.new_figure(width, 2.6, 1, len(mv.OBJECTIVES))
     for ax, objective in zip(axes[0], mv.OBJECTIVES):
         ordered = table.sort_values(objective.key).reset_index(drop=True)
         x = np.arange(1, len(ordered) + 1)
-        ax.plot(x, ordered[objective.key], ".", color="#7f7f7f", ms=4)
+        ax.plot(x, ordered[objective.key], ".", color=plotting.reading_color("other"), ms=4)
         for name, color in marks.items():
             hit = ordered.index[ordered["name"] == name]
             if len(hit):
@@ -283,11 +284,15 @@ def plausible_table(judged: SweepClaims) -> pd.DataFrame:
 
 def row_ranges(judged: SweepClaims, column: str = "reward") -> pd.DataFrame:
     """Per row (map, approach) of Tables II and III: the paper's value of ``column``, our
-    lowest and highest over the sweep's whole readings, and whether the paper's lies inside
-    (or within its own interval of it)."""
+    lowest and highest over the sweep's whole readings, and whether the paper's lies inside:
+    ``yes`` inside our range, ``by the paper's interval`` outside it but within the paper's
+    own 95% half-width of it, ``no`` otherwise."""
     ranges = robust_claims.table_ranges(judged.summary, list(judged.evidence), (column,))
     out = ranges.drop(columns="column")
-    out["inside"] = out["inside"].map({True: "yes", False: "no"})
+    strictly = (out["low"] <= out["paper"]) & (out["paper"] <= out["high"])
+    out["inside"] = np.where(
+        strictly, "yes", np.where(out["inside"], "by the paper's interval", "no")
+    )
     return out
 
 
@@ -412,27 +417,33 @@ def changes_from(readings: pd.DataFrame, rid: str, base: str = "identified") -> 
     return out
 
 
-def spec_curve(
-    table: pd.DataFrame,
-    readings: pd.DataFrame,
-    margin: robust_claims.Margin,
-    base: str,
-    width: float = 7.0,
-) -> Figure:
-    """A specification curve of one headline claim (Simonsohn, Simmons & Nelson 2020): every
-    reading's margin (:func:`robust_claims.margins`), sorted, coloured by the verdict, with the
-    claim's threshold; below it, which open points each reading changes from ``base``."""
+def _spec_rows(
+    table: pd.DataFrame, readings: pd.DataFrame, margin: robust_claims.Margin, base: str
+) -> tuple[pd.DataFrame, dict[str, list[str]], list[str]]:
     rows = table[table["claim"] == margin.claim].sort_values(["value", "name"])
     rows = rows.reset_index(drop=True)
     changed = departures(readings, base)
     # the open points in the order of readings.csv (by group), then the robot cells
     seen = {f for rid in rows["reading_id"] for f in changed[rid]}
     order = [c for c in readings.columns if c in seen]
-    used = order + sorted(seen - set(order))
-    height = 2.2 + 0.13 * max(len(used), 1)
-    fig = Figure(figsize=(width, height), layout="constrained")
+    return rows, changed, order + sorted(seen - set(order))
+
+
+#: Inches per open point in the lower panel of a specification curve: room for its labels.
+SPEC_ROW = 0.19
+
+
+def _draw_spec_curve(
+    fig: Figure | Any,
+    rows: pd.DataFrame,
+    changed: dict[str, list[str]],
+    used: list[str],
+    margin: robust_claims.Margin,
+    base: str,
+    title: str,
+) -> None:
     top, bottom = fig.subplots(
-        2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 0.13 * max(len(used), 1)]}
+        2, 1, sharex=True, gridspec_kw={"height_ratios": [2.4, SPEC_ROW * max(len(used), 1)]}
     )
     x = np.arange(len(rows))
     colors = np.where(rows["holds"], HOLDS_COLOR, FAILS_COLOR)
@@ -449,19 +460,53 @@ def spec_curve(
             zorder=4,
             label=base,
         )
-        top.legend(loc="best", frameon=False, fontsize=8)
+        top.legend(loc="best", frameon=False)
     top.axhline(margin.threshold, color="black", lw=0.8, ls="--")
-    top.set_title(f"{margin.claim}: {margin.label}", fontsize=9)
+    top.set_title(title)
     top.set_ylabel("margin")
     top.grid(alpha=0.3)
     for j, field in enumerate(used):
         hits = [k for k, rid in enumerate(rows["reading_id"]) if field in changed[rid]]
         bottom.scatter(hits, [j] * len(hits), s=8, color="#4a4a4a", marker="s")
-    bottom.set_yticks(range(len(used)), [f.split(".", 1)[-1] for f in used], fontsize=7)
+    bottom.set_yticks(range(len(used)), [f.split(".", 1)[-1] for f in used], fontsize=9)
     bottom.set_ylim(-0.5, len(used) - 0.5)
     bottom.invert_yaxis()
     bottom.set_xlabel(f"readings, sorted by the margin ({len(rows)})")
     bottom.grid(alpha=0.2)
+
+
+def spec_curve(
+    table: pd.DataFrame,
+    readings: pd.DataFrame,
+    margin: robust_claims.Margin,
+    base: str,
+    width: float = 7.0,
+) -> Figure:
+    """A specification curve of one headline claim (Simonsohn, Simmons & Nelson 2020): every
+    reading's margin (:func:`robust_claims.margins`), sorted, coloured by the verdict, with the
+    claim's threshold; below it, which open points each reading changes from ``base``."""
+    rows, changed, used = _spec_rows(table, readings, margin, base)
+    fig = Figure(figsize=(width, 2.4 + SPEC_ROW * max(len(used), 1)), layout="constrained")
+    _draw_spec_curve(fig, rows, changed, used, margin, base, f"{margin.claim}: {margin.label}")
+    return fig
+
+
+def spec_curves(
+    table: pd.DataFrame,
+    readings: pd.DataFrame,
+    base: str,
+    margins: tuple[robust_claims.Margin, ...] = robust_claims.MARGINS,
+    width: float = 7.0,
+) -> Figure:
+    """:func:`spec_curve` of each headline claim, one figure with panels (a), (b), ...
+    (one figure, so that one caption speaks for all of them)."""
+    parts = [_spec_rows(table, readings, m, base) for m in margins]
+    heights = [2.4 + 0.35 + SPEC_ROW * max(len(used), 1) for _, _, used in parts]
+    fig = Figure(figsize=(width, sum(heights)), layout="constrained")
+    subfigs = fig.subfigures(len(margins), 1, squeeze=False, height_ratios=heights)[:, 0]
+    for k, (sub, m, (rows, changed, used)) in enumerate(zip(subfigs, margins, parts)):
+        title = f"({chr(ord('a') + k)}) {m.claim}: {m.label}"
+        _draw_spec_curve(sub, rows, changed, used, m, base, title)
     return fig
 
 
@@ -491,6 +536,7 @@ __all__ = [
     "score_curve",
     "screen_scores",
     "spec_curve",
+    "spec_curves",
     "sweep_dir",
     "worst_rows",
 ]

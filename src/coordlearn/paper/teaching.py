@@ -1,14 +1,15 @@
-"""Small helpers for the exercises of the book's first chapters (2 to 4).
+"""Small helpers for the exercises and worked examples of the book's first chapters (2 to 5).
 
 Nothing here is used by the experiments: these functions only count things on a map
-(shortest paths, the cells where two robots' shortest paths meet) and build variants of the
-HG map as text for :func:`coordlearn.env.domains.parse_map`, so that a reader can change a
-domain and see what changes.
+(shortest paths, the cells where two robots' shortest paths meet), build variants of the
+HG map and a corridor as text for :func:`coordlearn.env.domains.parse_map`, so that a reader
+can change a domain and see what changes, and run Algorithm 3 one collision at a time with
+the package's own code (:func:`algorithm3_by_hand`, chapter 5's worked example).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -151,4 +152,66 @@ def count_table(domains: Iterable[Domain], paper: pd.DataFrame) -> pd.DataFrame:
                 "agrees": "yes" if ours == theirs else "no",
             }
         )
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- Algorithm 3 by hand
+
+
+def corridor_map_text(length: int = 5) -> str:
+    """The text of a map of one corridor of ``length`` cells, robot 1 at the west end and
+    robot 2 at the east end, each robot's goal the other's start (as on the large maps): the
+    smallest map on which the book works Algorithm 3 by hand."""
+    if length < 2:
+        raise ValueError(f"a corridor needs at least 2 cells, got {length}")
+    row = " ".join(["1", *["."] * (length - 2), "2"])
+    edge = "+" + "-+" * length
+    header = [
+        "name: corridor",
+        f"title: A corridor of {length} cells",
+        "figure: none (a worked example of the book, not a domain of the paper)",
+        f"cells: {length}",
+        "goals: swap",
+        "source: coordlearn.paper.teaching.corridor_map_text",
+        "confidence: exact (made for the example)",
+    ]
+    return "\n".join(header) + "\n\n" + "\n".join([edge, f"|{row}|", edge]) + "\n"
+
+
+def algorithm3_by_hand(
+    domain: Domain, collisions: Sequence[tuple[Sequence[int], int]], decay: float
+) -> pd.DataFrame:
+    """Algorithm 3 for one robot, one collision after another, with the package's own code
+    (:func:`coordlearn.learners.idl.adjust_degrees`, which normalises at every collision as
+    the listing does).
+
+    ``collisions`` lists, per collision, the cells of the trajectory that led to it (Algorithm
+    2's trajectory_list, emptied at each episode's start) and the conflict cell ``u`` (the cell
+    the robot acted from); ``decay`` is the trace decay (``gamma ** lambda`` as printed).
+    Every trace, psi and xi starts as Algorithm 2, line 1 says (0, 0 and 1).  Returns one row
+    per collision and cell: whether the cell is on the trajectory, the diffusion ``f`` of
+    equation (11) from the conflict cell, the trace of equation (12), psi of (14) and xi.
+    """
+    from coordlearn.learners.idl import adjust_degrees, diffusion_matrix
+
+    n = domain.n_cells
+    trace, psi, xi = np.zeros(n), np.zeros(n), np.ones(n)
+    diffusion = diffusion_matrix(domain)
+    rows = []
+    for k, (cells, conflict) in enumerate(collisions, start=1):
+        in_traj = np.zeros(n, dtype=np.bool_)
+        in_traj[list(cells)] = True
+        adjust_degrees(int(conflict), in_traj, trace, psi, xi, diffusion, float(decay), True)
+        for c in range(n):
+            rows.append(
+                {
+                    "collision": k,
+                    "cell": c,
+                    "on the trajectory": bool(in_traj[c]),
+                    "f": float(diffusion[conflict, c]),
+                    "trace": float(trace[c]),
+                    "psi": float(psi[c]),
+                    "xi": float(xi[c]),
+                }
+            )
     return pd.DataFrame(rows)

@@ -1,0 +1,323 @@
+"""The verdict in one minute: each claim of Section V as the paper states it, its verdict
+across the plausible readings and the reason in plain words (the opening of chapter 8).
+
+The claims and their criteria are :data:`coordlearn.paper.compare.CLAIMS`; the verdicts
+across the multiverse's plausible set are :func:`coordlearn.paper.robustness.conclusion`.
+This module adds what a reader needs first: the paper's own sentence for each claim
+(:data:`SENTENCES`), and for each a number in plain words (:data:`MEASURES`) that says how far
+our runs are from it, as the range over the plausible readings beside the paper's own value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value, conflict_cells
+from coordlearn.paper.robustness import SweepClaims
+
+#: The paper's sentence behind each claim (Section V-B), where it says it.
+SENTENCES: dict[str, tuple[str, str]] = {
+    "idl_beats_il": (
+        "the proposed approach IDL outperforms the uncoordinated approach IL",
+        "summary of Section V",
+    ),
+    "idl_near_jsal": (
+        "approach IDL can achieve a reward that is much higher than the reward in approach IL "
+        "and is quite near to the optimal reward in approach JSAL",
+        "Table II",
+    ),
+    "idl_beats_cl": (
+        "approach IDL performs better than the state-of-the-art approach CL",
+        "summary; Table II",
+    ),
+    "idl_fewer_collisions": (
+        "approach IDL decreases the likelihood of collision compared with approaches CL and IL",
+        "Table II",
+    ),
+    "jsal_degrades_cmu": (
+        "approach JSAL converges too slowly to reach an optimal value",
+        "Table III, Fig. 5(d), CMU",
+    ),
+    "jsal_worse_when_larger": (
+        "as the state and action sizes grow, the performance of JSAL decreases",
+        "Table III",
+    ),
+    "idl_q_share": (
+        "approach IDL reduces the computational complexity ... significantly compared with "
+        "approach JSAL",
+        "Tables II and III",
+    ),
+    "idl_q_below_cl": (
+        "approach IDL reduces the computational complexity slightly compared with approach CL",
+        "Table II",
+    ),
+    "step_order": (
+        "the step number to goals in approach IDL is a bit higher than that in approach IL but "
+        "much lower than that in approach JSAL",
+        "Table II",
+    ),
+    "jsal_unstable": ("approach JSAL is the most unstable approach", "Table II"),
+    "il_good_large": (
+        "in some domains such as MIT, CIT, SUNY, and CMU, the IL approach can already achieve "
+        "a very good performance",
+        "Table III",
+    ),
+    "dependence_at_doorways": (
+        "the values of 1 - ξ in the conflicting states, that is, the areas near the entrance "
+        "or doorway ..., are much higher than the values of those 'safe' states",
+        "Fig. 7",
+    ),
+    "dependence_lower_tr": (
+        "the dependent degrees in domain TR are comparatively lower than those in the other "
+        "two domains",
+        "Fig. 7",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Measure:
+    """One number per table of results that says how a claim fares, in plain words:
+    ``words`` names it, ``value`` computes it from the evidence (NaN where it cannot be
+    computed, as for Fig. 7's degrees on the paper's table), ``fmt`` prints it."""
+
+    words: str
+    value: Callable[[Evidence], float]
+    fmt: str = "{:.2f}"
+
+
+def _reward(e: Evidence, d: str, a: str) -> float:
+    return _value(e.table, d, a, "reward")
+
+
+def _dependence(e: Evidence, d: str) -> pd.Series:
+    xi = e.degrees
+    if xi.empty:
+        return pd.Series(dtype=float)
+    g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
+    return 1.0 - g.set_index("cell")["independent_degree"]
+
+
+def _idl_over_il(e: Evidence) -> float:
+    return min(
+        _reward(e, d, "IDL") - _reward(e, d, "IL")
+        for d in SMALL_DOMAINS + LARGE_DOMAINS
+        if d != "SUNY"
+    )
+
+
+def _jsal_over_idl(e: Evidence) -> float:
+    return max(abs(_reward(e, d, "JSAL") - _reward(e, d, "IDL")) for d in SMALL_DOMAINS)
+
+
+def _idl_over_cl(e: Evidence) -> float:
+    return min(
+        _reward(e, d, "IDL") - max(_reward(e, d, "CL1"), _reward(e, d, "CL2"))
+        for d in SMALL_DOMAINS
+    )
+
+
+def _extra_collisions(e: Evidence) -> float:
+    def c(d: str, a: str) -> float:
+        return _value(e.table, d, a, "collision_fraction")
+
+    return max(c(d, "IDL") - min(c(d, a) for a in ("IL", "CL1", "CL2")) for d in SMALL_DOMAINS)
+
+
+def _il_over_jsal_cmu(e: Evidence) -> float:
+    return _reward(e, "CMU", "IL") - _reward(e, "CMU", "JSAL")
+
+
+def _size_rank_correlation(e: Evidence) -> float:
+    doms = SMALL_DOMAINS + LARGE_DOMAINS
+    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
+    reward = [_reward(e, d, "JSAL") for d in doms]
+    return float(stats.spearmanr(size, reward).statistic)
+
+
+def _largest_q_share(e: Evidence) -> float:
+    return max(_q_share(e.table).values())
+
+
+def _idl_minus_cl_q(e: Evidence) -> float:
+    return max(
+        _value(e.table, d, "IDL", "q_values")
+        - min(_value(e.table, d, "CL1", "q_values"), _value(e.table, d, "CL2", "q_values"))
+        for d in SMALL_DOMAINS
+    )
+
+
+def _step_order_maps(e: Evidence) -> float:
+    def s(d: str, a: str) -> float:
+        return _value(e.table, d, a, "steps")
+
+    return float(sum(s(d, "IL") < s(d, "IDL") < s(d, "JSAL") for d in SMALL_DOMAINS))
+
+
+def _jsal_widest_maps(e: Evidence) -> float:
+    count = 0
+    for d in SMALL_DOMAINS:
+        cis = {a: _value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+        finite = {a: v for a, v in cis.items() if np.isfinite(v)}
+        count += bool(finite) and max(finite, key=lambda a: finite[a]) == "JSAL"
+    return float(count)
+
+
+def _il_lowest_large(e: Evidence) -> float:
+    return min(_reward(e, d, "IL") for d in ("MIT", "CIT", "SUNY", "CMU"))
+
+
+def _doorway_excess(e: Evidence) -> float:
+    gaps = []
+    for d in SMALL_DOMAINS:
+        dep = _dependence(e, d)
+        if dep.empty:
+            return float("nan")
+        cells = conflict_cells(d, e.where)
+        gaps.append(float(dep.loc[cells].mean() - dep.drop(index=cells).mean()))
+    return min(gaps)
+
+
+def _tr_excess(e: Evidence) -> float:
+    means = {}
+    for d in SMALL_DOMAINS:
+        dep = _dependence(e, d)
+        if dep.empty:
+            return float("nan")
+        means[d] = float(dep.mean())
+    return means["TR"] - min(means["HG"], means["TTG"])
+
+
+#: For each claim, the number that says in plain words how it fares.
+MEASURES: dict[str, Measure] = {
+    "idl_beats_il": Measure(
+        "IDL's smallest lead over IL in reward (eight maps, SUNY apart)", _idl_over_il, "{:+.2f}"
+    ),
+    "idl_near_jsal": Measure(
+        "the largest reward gap between IDL and JSAL on a small map", _jsal_over_idl
+    ),
+    "idl_beats_cl": Measure(
+        "IDL's smallest lead in reward over the better CL on a small map", _idl_over_cl, "{:+.2f}"
+    ),
+    "idl_fewer_collisions": Measure(
+        "IDL's collision fraction minus the lowest of IL's, CL1's and CL2's, on its worst "
+        "small map",
+        _extra_collisions,
+        "{:+.3f}",
+    ),
+    "jsal_degrades_cmu": Measure(
+        "IL's lead over JSAL in reward on CMU", _il_over_jsal_cmu, "{:+.2f}"
+    ),
+    "jsal_worse_when_larger": Measure(
+        "the rank correlation of JSAL's table size with its reward over the nine maps",
+        _size_rank_correlation,
+        "{:+.2f}",
+    ),
+    "idl_q_share": Measure(
+        "the largest share of JSAL's Q values that IDL keeps on a map", _largest_q_share, "{:.1%}"
+    ),
+    "idl_q_below_cl": Measure(
+        "IDL's Q values minus the smaller CL's on its worst small map", _idl_minus_cl_q, "{:+,.0f}"
+    ),
+    "step_order": Measure(
+        "the small maps (of 3) where Step runs IL < IDL < JSAL", _step_order_maps, "{:.0f}"
+    ),
+    "jsal_unstable": Measure(
+        "the small maps (of 3) where JSAL's Step interval is the widest",
+        _jsal_widest_maps,
+        "{:.0f}",
+    ),
+    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY and CMU", _il_lowest_large),
+    "dependence_at_doorways": Measure(
+        "robot 1's dependence 1 - ξ on the cells both robots' shortest paths share minus "
+        "elsewhere, on its worst small map",
+        _doorway_excess,
+        "{:+.2f}",
+    ),
+    "dependence_lower_tr": Measure(
+        "TR's mean dependence minus the lower of HG's and TTG's", _tr_excess, "{:+.3f}"
+    ),
+}
+
+
+def _fmt(measure: Measure, value: float) -> str:
+    return "n/a" if not np.isfinite(value) else measure.fmt.format(value)
+
+
+def _hinge_words(factor: str) -> str:
+    """The factor a claim hinges on most, in words (no field names)."""
+    from coordlearn.experiment.readings import resolve
+
+    if factor in ("", "nothing"):
+        return ""
+    if factor.endswith(" blocked cells"):
+        return f"which cell {factor.split()[0]}'s map lacks"
+    if factor.endswith(" cells"):
+        return f"the robots' start cells on {factor.split()[0]}"
+    try:
+        point = resolve(factor)
+    except KeyError:
+        return factor
+    return point.point + (" (an invented rule)" if point.invented else "")
+
+
+def verdict_table(judged: SweepClaims) -> pd.DataFrame:
+    """One row per claim, in :data:`CLAIMS`' order: the paper's sentence and where it says it,
+    the verdict across the readings of ``judged`` (the plausible set: robust, hinges on a
+    guess, fails throughout, :func:`coordlearn.paper.robustness.conclusion`) with the
+    number of readings under which it holds, the reason in plain words (:data:`MEASURES`:
+    our range over the readings beside the paper's own value) and the claim's key."""
+    from coordlearn.paper import robustness
+
+    conclusion = robustness.conclusion(judged).set_index("claim")
+    hinges = robustness.hinges(judged).set_index("claim")
+    shares = robustness.robust_claims.robust_shares(judged.verdicts).set_index("claim")
+    paper = Evidence(paper_tables(), pd.DataFrame(), "paper")
+    rows = []
+    for claim in CLAIMS:
+        measure = MEASURES[claim.key]
+        values = np.array([measure.value(e) for e in judged.evidence.values()], dtype=float)
+        low, high = np.nanmin(values), np.nanmax(values)
+        ours = (
+            _fmt(measure, low) if low == high else f"{_fmt(measure, low)} to {_fmt(measure, high)}"
+        )
+        theirs = (
+            "the paper's figure is not public"
+            if claim.needs_degrees
+            else f"the paper's table: {_fmt(measure, measure.value(paper))}"
+        )
+        word = str(conclusion.loc[claim.key, "verdict"])
+        held, total = (int(shares.loc[claim.key, k]) for k in ("holds", "readings"))
+        verdict = f"{word} ({held} of {total})"
+        hinge = _hinge_words(str(hinges.loc[claim.key, "hinges most on"]))
+        if word == "hinges on a guess" and hinge:
+            verdict += f": on {hinge}"
+        sentence, where = SENTENCES[claim.key]
+        rows.append(
+            {
+                "the paper says": f"“{sentence}” ({where})",
+                "verdict": verdict,
+                "why, in plain words": f"{measure.words}: {ours} across the readings; {theirs}",
+                "claim (code)": f"`{claim.key}`",
+                "kind": word,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def counts(table: pd.DataFrame) -> dict[str, int]:
+    """How many claims of a :func:`verdict_table` are robust, hinge on a guess, fail."""
+    kinds = table["kind"].value_counts()
+    return {
+        "robust": int(kinds.get("robust", 0)),
+        "hinges": int(kinds.get("hinges on a guess", 0)),
+        "fails": int(kinds.get("fails throughout", 0)),
+        "claims": len(table),
+    }
