@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 JOBS   ?= 2
 
-.PHONY: book test lint reproduce notebooks lab clean
+.PHONY: book test lint reproduce notebooks lab wheel clean
 
 $(BIN)/.installed: pyproject.toml requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ book: reproduce
 # Re-execute the book's chapters into their committed .ipynb twins (after a change).
 notebooks: $(BIN)/.installed
 	$(BIN)/python scripts/sync_notebooks.py
+
+# The package as a wheel in dist/ (for a class: `pip install "dist/coordlearn-*.whl[book]"`
+# runs any downloaded chapter, README "A chapter on its own").
+wheel: $(BIN)/.installed
+	$(BIN)/pip wheel --no-deps -w dist .
 
 # JupyterLab with the chapters (open them with "Open With > Jupytext Notebook").
 lab: $(BIN)/.installed

@@ -62,6 +62,24 @@ parse:
 bibtex_bibfiles:
   - references.bib
 
+# Launch buttons (off by default): a "launch" button on every chapter that opens it on a
+# JupyterHub (through nbgitpuller) or a BinderHub.  A teacher turns them on here, in one
+# place: set `repository.url` to the repository the hub should clone, and `jupyterhub_url`
+# (or `binderhub_url`) to the hub, then rebuild the book.  The hub needs the packages of
+# requirements.txt (jupytext among them, for the chapters' MyST sources) and this package
+# (`pip install .`); README.md, "Launch buttons", says more.
+repository:
+  url: ""                    # e.g. https://github.com/<owner>/coordlearn
+  path_to_book: ""           # the chapters are at book/ from the repository's root
+  branch: main
+
+launch_buttons:
+  notebook_interface: jupyterlab
+  jupyterhub_url: ""         # e.g. https://hub.example.edu (your JupyterHub)
+  binderhub_url: ""          # e.g. https://mybinder.org
+  colab_url: ""
+  thebe: false
+
 html:
   use_repository_button: false
   use_issues_button: false

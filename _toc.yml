@@ -13,4 +13,5 @@ chapters:
   - file: book/09_environments
   - file: book/10_robustness
   - file: book/notes
+  - file: book/glossary
   - file: book/references

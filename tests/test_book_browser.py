@@ -500,11 +500,17 @@ def test_known_overflow(site, page, section, opening):
 
 
 # -- figures, tables and equations ------------------------------------------------------------
+# On the book of commit e5d2207, before issue 17 fixed them, these checks found 14 captions
+# with two numbers ("Fig. 13 Figure 8.1"), 2 equations wider than their column ((3) and (6)),
+# 15 figure or table labels out of order (6.K after 6.F, 8.V first, ...), 7 figures without
+# a caption of their own (all of chapter 10's), 14 long tables left open (Tables 8.A, 8.G and
+# 6.F among them, about 3,000 px each) and 10 printed orderings that were false ("HG 49.0 <
+# 11.5 < 12.3", in Tables 6.F and 8.H).
 
 #: A label of the book's own: "Figure 6.1", "Table 6.A" (the paper's are "Fig. 6", "Table II").
 OWN_LABEL = re.compile(r"\b(Figure|Table) (\d+)\.([A-Z]+|\d+)\b")
-#: Sphinx's own numbering before a caption ("Fig. 13 ", "Table 2 ", "Listing 1 ").
-SPHINX_NUMBER = re.compile(r"^(?:Fig\.|Table|Listing) \d+(?:\.\d+)* ")
+#: Sphinx's own numbering before a caption's own ("Fig. 13 " in "Fig. 13 Figure 8.1").
+SPHINX_NUMBER = re.compile(r"^(?:Fig\.|Table|Listing) \d+(?:\.\d+)* (?=(?:Fig\.|Figure|Table) )")
 #: A caption's own number at its start: the paper's ("Fig. 5 (a)") or the book's ("Figure 6.1").
 CAPTION_NUMBER = re.compile(r"^(?:Fig\. \d+|Figure \d+\.\d+)\b")
 #: Tables longer than this (rows, header included) or taller (px) must be folded away.
