@@ -57,7 +57,7 @@ def test_the_verdict_table_speaks_plain_words():
         found = [t for t in table[column] if IDENTIFIER.search(t)]
         assert not found, f"code identifiers in {column!r}: {found}"
     assert table["claim (code)"].tolist() == [f"`{c.key}`" for c in CLAIMS]
-    held = table["verdict"].str.extract(r"\((\d+) of (\d+)\)").astype(int)
+    held = table["verdict"].str.extract(r", (\d+) of (\d+)").astype(int)
     assert (held[1] == len(judged.evidence)).all()
 
 

@@ -198,6 +198,7 @@ def claim_verdicts(
                 "claims holding": len(held),
                 "claims": len(keys),
                 "verdict": _verdict(len(held), len(keys)),
+                "holding": "; ".join(held) or "none",
                 "failing": "; ".join(failed) or "none",
             }
         )
@@ -205,10 +206,12 @@ def claim_verdicts(
 
 
 def _claims_why(verdicts: pd.DataFrame, artefact: str) -> tuple[str, str]:
+    """The verdict and its reason: how many claims hold, and which (the failing ones are the
+    others, listed claim by claim in chapter 8's Table 8.J)."""
     row = verdicts.set_index("artefact").loc[artefact]
     why = f"{row['claims holding']} of {row['claims']} claims hold"
-    if row["failing"] != "none":
-        why += f"; failing: {row['failing']}"
+    if row["holding"] != "none" and row["failing"] != "none":
+        why += f" ({row['holding']})"
     return str(row["verdict"]), why
 
 
@@ -222,8 +225,8 @@ def farthest_reward(summary: pd.DataFrame, domains: tuple[str, ...]) -> str:
     z = (merged["reward"] - merged["reward_paper"]).abs() / unit
     worst = merged.loc[z.idxmax()]
     return (
-        f"farthest: {worst['domain']} {worst['approach']} earns {worst['reward']:.2f} against "
-        f"the paper's {worst['reward_paper']:.2f}"
+        f"farthest: {worst['domain']} {worst['approach']}, {worst['reward']:.2f} against "
+        f"{worst['reward_paper']:.2f}"
     )
 
 
@@ -289,8 +292,8 @@ def verdicts(
     def fit_text(domains: tuple[str, ...]) -> str:
         k = 3 * len(domains)
         return (
-            f"values within z <= 2 of the paper's: {fits(summary, domains, base)} of "
-            f"{2 * k} (IL, JSAL), {fits(summary, domains, new)} of {3 * k} (CL, IDL)"
+            f"values within z ≤ 2: {fits(summary, domains, base)} of {2 * k} (IL, JSAL), "
+            f"{fits(summary, domains, new)} of {3 * k} (CL, IDL)"
         )
 
     rows = [("Fig. 1", "reconstructed", "not public; rebuilt from the textbook example")]

@@ -22,56 +22,44 @@ from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value, conflict_cells
 from coordlearn.paper.robustness import SweepClaims
 
-#: The paper's sentence behind each claim (Section V-B), where it says it.
+#: The paper's words behind each claim (Section V-B, shortened with "..."), and where.
 SENTENCES: dict[str, tuple[str, str]] = {
-    "idl_beats_il": (
-        "the proposed approach IDL outperforms the uncoordinated approach IL",
-        "summary of Section V",
-    ),
+    "idl_beats_il": ("IDL outperforms the uncoordinated approach IL", "summary"),
     "idl_near_jsal": (
-        "approach IDL can achieve a reward that is much higher than the reward in approach IL "
-        "and is quite near to the optimal reward in approach JSAL",
+        "IDL can achieve a reward ... quite near to the optimal reward in approach JSAL",
         "Table II",
     ),
-    "idl_beats_cl": (
-        "approach IDL performs better than the state-of-the-art approach CL",
-        "summary; Table II",
-    ),
+    "idl_beats_cl": ("IDL performs better than the state-of-the-art approach CL", "summary"),
     "idl_fewer_collisions": (
-        "approach IDL decreases the likelihood of collision compared with approaches CL and IL",
+        "IDL decreases the likelihood of collision compared with approaches CL and IL",
         "Table II",
     ),
-    "jsal_degrades_cmu": (
-        "approach JSAL converges too slowly to reach an optimal value",
-        "Table III, Fig. 5(d), CMU",
-    ),
+    "jsal_degrades_cmu": ("JSAL converges too slowly to reach an optimal value", "CMU"),
     "jsal_worse_when_larger": (
         "as the state and action sizes grow, the performance of JSAL decreases",
         "Table III",
     ),
     "idl_q_share": (
-        "approach IDL reduces the computational complexity ... significantly compared with "
-        "approach JSAL",
-        "Tables II and III",
+        "IDL reduces the computational complexity ... significantly compared with ... JSAL",
+        "Tables II, III",
     ),
     "idl_q_below_cl": (
-        "approach IDL reduces the computational complexity slightly compared with approach CL",
+        "IDL reduces the computational complexity slightly compared with approach CL",
         "Table II",
     ),
     "step_order": (
-        "the step number to goals in approach IDL is a bit higher than that in approach IL but "
-        "much lower than that in approach JSAL",
+        "the step number ... in IDL is a bit higher than ... in IL but much lower than ... in JSAL",
         "Table II",
     ),
-    "jsal_unstable": ("approach JSAL is the most unstable approach", "Table II"),
+    "jsal_unstable": ("JSAL is the most unstable approach", "Table II"),
     "il_good_large": (
-        "in some domains such as MIT, CIT, SUNY, and CMU, the IL approach can already achieve "
-        "a very good performance",
+        "in some domains such as MIT, CIT, SUNY, and CMU, the IL approach can already "
+        "achieve a very good performance",
         "Table III",
     ),
     "dependence_at_doorways": (
-        "the values of 1 - ξ in the conflicting states, that is, the areas near the entrance "
-        "or doorway ..., are much higher than the values of those 'safe' states",
+        "the values of 1 - ξ in the conflicting states ... are much higher than ... "
+        "those 'safe' states",
         "Fig. 7",
     ),
     "dependence_lower_tr": (
@@ -197,52 +185,40 @@ def _tr_excess(e: Evidence) -> float:
 
 #: For each claim, the number that says in plain words how it fares.
 MEASURES: dict[str, Measure] = {
-    "idl_beats_il": Measure(
-        "IDL's smallest lead over IL in reward (eight maps, SUNY apart)", _idl_over_il, "{:+.2f}"
-    ),
-    "idl_near_jsal": Measure(
-        "the largest reward gap between IDL and JSAL on a small map", _jsal_over_idl
-    ),
+    "idl_beats_il": Measure("IDL's smallest lead over IL, 8 maps", _idl_over_il, "{:+.2f}"),
+    "idl_near_jsal": Measure("largest IDL-JSAL reward gap, small maps", _jsal_over_idl),
     "idl_beats_cl": Measure(
-        "IDL's smallest lead in reward over the better CL on a small map", _idl_over_cl, "{:+.2f}"
+        "IDL's smallest lead over the better CL, small maps", _idl_over_cl, "{:+.2f}"
     ),
     "idl_fewer_collisions": Measure(
-        "IDL's collision fraction minus the lowest of IL's, CL1's and CL2's, on its worst "
-        "small map",
+        "IDL's collisions above the fewest of IL's and CL's, worst small map",
         _extra_collisions,
         "{:+.3f}",
     ),
-    "jsal_degrades_cmu": Measure(
-        "IL's lead over JSAL in reward on CMU", _il_over_jsal_cmu, "{:+.2f}"
-    ),
+    "jsal_degrades_cmu": Measure("IL's lead over JSAL on CMU", _il_over_jsal_cmu, "{:+.2f}"),
     "jsal_worse_when_larger": Measure(
-        "the rank correlation of JSAL's table size with its reward over the nine maps",
-        _size_rank_correlation,
-        "{:+.2f}",
+        "rank correlation of JSAL's table size and reward", _size_rank_correlation, "{:+.2f}"
     ),
-    "idl_q_share": Measure(
-        "the largest share of JSAL's Q values that IDL keeps on a map", _largest_q_share, "{:.1%}"
-    ),
+    "idl_q_share": Measure("IDL's largest share of JSAL's Q values", _largest_q_share, "{:.1%}"),
     "idl_q_below_cl": Measure(
-        "IDL's Q values minus the smaller CL's on its worst small map", _idl_minus_cl_q, "{:+,.0f}"
+        "IDL's Q values above the smaller CL's, worst small map", _idl_minus_cl_q, "{:+,.0f}"
     ),
     "step_order": Measure(
-        "the small maps (of 3) where Step runs IL < IDL < JSAL", _step_order_maps, "{:.0f}"
-    ),
-    "jsal_unstable": Measure(
-        "the small maps (of 3) where JSAL's Step interval is the widest",
-        _jsal_widest_maps,
+        "small maps (of 3) whose Step is shortest for IL and longest for JSAL",
+        _step_order_maps,
         "{:.0f}",
     ),
-    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY and CMU", _il_lowest_large),
+    "jsal_unstable": Measure(
+        "small maps (of 3) where JSAL's Step varies most", _jsal_widest_maps, "{:.0f}"
+    ),
+    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY, CMU", _il_lowest_large),
     "dependence_at_doorways": Measure(
-        "robot 1's dependence 1 - ξ on the cells both robots' shortest paths share minus "
-        "elsewhere, on its worst small map",
+        "dependence 1 - ξ on the shared cells above elsewhere, worst small map",
         _doorway_excess,
         "{:+.2f}",
     ),
     "dependence_lower_tr": Measure(
-        "TR's mean dependence minus the lower of HG's and TTG's", _tr_excess, "{:+.3f}"
+        "TR's mean dependence above the lower of HG's and TTG's", _tr_excess, "{:+.3f}"
     ),
 }
 
@@ -273,7 +249,7 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
     the verdict across the readings of ``judged`` (the plausible set: robust, hinges on a
     guess, fails throughout, :func:`coordlearn.paper.robustness.conclusion`) with the
     number of readings under which it holds, the reason in plain words (:data:`MEASURES`:
-    our range over the readings beside the paper's own value) and the claim's key."""
+    our range over the readings, then the paper's own value) and the claim's key."""
     from coordlearn.paper import robustness
 
     conclusion = robustness.conclusion(judged).set_index("claim")
@@ -291,11 +267,11 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
         theirs = (
             "the paper's figure is not public"
             if claim.needs_degrees
-            else f"the paper's table: {_fmt(measure, measure.value(paper))}"
+            else f"the paper {_fmt(measure, measure.value(paper))}"
         )
         word = str(conclusion.loc[claim.key, "verdict"])
         held, total = (int(shares.loc[claim.key, k]) for k in ("holds", "readings"))
-        verdict = f"{word} ({held} of {total})"
+        verdict = f"{word}, {held} of {total}"
         hinge = _hinge_words(str(hinges.loc[claim.key, "hinges most on"]))
         if word == "hinges on a guess" and hinge:
             verdict += f": on {hinge}"
@@ -304,7 +280,7 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
             {
                 "the paper says": f"“{sentence}” ({where})",
                 "verdict": verdict,
-                "why, in plain words": f"{measure.words}: {ours} across the readings; {theirs}",
+                "why, in plain words": f"{measure.words}: {ours}; {theirs}",
                 "claim (code)": f"`{claim.key}`",
                 "kind": word,
             }
