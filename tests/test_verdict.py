@@ -56,8 +56,9 @@ def test_the_verdict_table_speaks_plain_words():
     for column in ("the paper says", "verdict", "why, in plain words"):
         found = [t for t in table[column] if IDENTIFIER.search(t)]
         assert not found, f"code identifiers in {column!r}: {found}"
-    assert table["claim (code)"].tolist() == [f"`{c.key}`" for c in CLAIMS]
-    held = table["verdict"].str.extract(r", (\d+) of (\d+)").astype(int)
+    keys = table["claim in the code"].str.replace(r"</?code>|<wbr>", "", regex=True)
+    assert keys.tolist() == [c.key for c in CLAIMS]
+    held = table["verdict"].str.extract(r"\((\d+) of (\d+)\)").astype(int)
     assert (held[1] == len(judged.evidence)).all()
 
 

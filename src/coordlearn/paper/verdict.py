@@ -249,7 +249,8 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
     the verdict across the readings of ``judged`` (the plausible set: robust, hinges on a
     guess, fails throughout, :func:`coordlearn.paper.robustness.conclusion`) with the
     number of readings under which it holds, the reason in plain words (:data:`MEASURES`:
-    our range over the readings, then the paper's own value) and the claim's key."""
+    our range over the readings, then the paper's own value, and for a claim that hinges on
+    a guess the open point it hinges on most) and the claim's key."""
     from coordlearn.paper import robustness
 
     conclusion = robustness.conclusion(judged).set_index("claim")
@@ -267,21 +268,23 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
         theirs = (
             "the paper's figure is not public"
             if claim.needs_degrees
-            else f"the paper {_fmt(measure, measure.value(paper))}"
+            else f"paper {_fmt(measure, measure.value(paper))}"
         )
         word = str(conclusion.loc[claim.key, "verdict"])
         held, total = (int(shares.loc[claim.key, k]) for k in ("holds", "readings"))
-        verdict = f"{word}, {held} of {total}"
+        why = f"{measure.words}: {ours} ({theirs})"
         hinge = _hinge_words(str(hinges.loc[claim.key, "hinges most on"]))
         if word == "hinges on a guess" and hinge:
-            verdict += f": on {hinge}"
+            why += f"; it hinges most on {hinge}"
         sentence, where = SENTENCES[claim.key]
         rows.append(
             {
                 "the paper says": f"“{sentence}” ({where})",
-                "verdict": verdict,
-                "why, in plain words": f"{measure.words}: {ours}; {theirs}",
-                "claim (code)": f"`{claim.key}`",
+                "verdict": f"{word} ({held} of {total})",
+                "why, in plain words": why,
+                # as code with a break opportunity (<wbr>, no character) after each "_", so
+                # that the column stays narrow and a copied key is the key itself
+                "claim in the code": "<code>" + claim.key.replace("_", "_<wbr>") + "</code>",
                 "kind": word,
             }
         )
