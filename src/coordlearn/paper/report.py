@@ -225,8 +225,8 @@ def farthest_reward(summary: pd.DataFrame, domains: tuple[str, ...]) -> str:
     z = (merged["reward"] - merged["reward_paper"]).abs() / unit
     worst = merged.loc[z.idxmax()]
     return (
-        f"farthest: {worst['domain']} {worst['approach']}, {worst['reward']:.2f} against "
-        f"{worst['reward_paper']:.2f}"
+        f"farthest: {worst['domain']} {worst['approach']} {worst['reward']:.2f} "
+        f"(paper {worst['reward_paper']:.2f})"
     )
 
 
@@ -292,8 +292,8 @@ def verdicts(
     def fit_text(domains: tuple[str, ...]) -> str:
         k = 3 * len(domains)
         return (
-            f"values within z ≤ 2: {fits(summary, domains, base)} of {2 * k} (IL, JSAL), "
-            f"{fits(summary, domains, new)} of {3 * k} (CL, IDL)"
+            f"within z ≤ 2: {fits(summary, domains, base)} of {2 * k} baseline values, "
+            f"{fits(summary, domains, new)} of {3 * k} of CL and IDL"
         )
 
     rows = [("Fig. 1", "reconstructed", "not public; rebuilt from the textbook example")]
