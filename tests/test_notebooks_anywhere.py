@@ -59,14 +59,22 @@ def run_alone(chapter: str, folder: Path, classroom_folder: Path) -> nbformat.No
 
 
 def outputs(nb: nbformat.NotebookNode) -> list[tuple[str, str]]:
-    """Every output of the notebook as (kind, text): printed text, or a Markdown display."""
+    """Every output of the notebook as (kind, text): printed text, or a Markdown display.
+
+    A cell's printed text is joined into one, as Jupyter shows it: the kernel sends a
+    ``print(..., end="", flush=True)`` and the rest of its line as separate stream outputs."""
     found = []
     for cell in nb.cells:
+        printed = "".join(
+            out.get("text", "")
+            for out in cell.get("outputs", [])
+            if out.get("output_type") == "stream" and out.get("name") == "stdout"
+        )
+        if printed:
+            found.append(("text", printed))
         for out in cell.get("outputs", []):
-            if out.get("output_type") == "stream":
-                found.append(("text", out.get("text", "")))
-            elif "data" in out:
-                data = out["data"]
+            data = out.get("data")
+            if data:
                 if "text/markdown" in data:
                     found.append(("markdown", data["text/markdown"]))
                 elif "text/plain" in data:
