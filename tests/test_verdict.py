@@ -60,6 +60,35 @@ def test_the_verdict_table_speaks_plain_words():
     assert keys.tolist() == [c.key for c in CLAIMS]
     held = table["verdict"].str.extract(r"\((\d+) of (\d+)\)").astype(int)
     assert (held[1] == len(judged.evidence)).all()
+    assert (table["holds under"] == held[0].astype(str) + " of " + held[1].astype(str)).all()
+
+
+def test_the_verdict_split_by_verdict_keeps_every_claim_once():
+    keys = [c.key for c in CLAIMS]
+    kinds = ["fails throughout", "robust", "hinges on a guess"] * 5
+    table = pd.DataFrame(
+        {
+            "the paper says": [f"claim {i}" for i in range(len(keys))],
+            "verdict": [f"{k} (1 of 3)" for k in kinds[: len(keys)]],
+            "holds under": "1 of 3",
+            "claim in the code": keys,
+            "kind": kinds[: len(keys)],
+        }
+    )
+    parts = verdict.by_verdict(table)
+    # the robust first, then those that hinge on a guess, then those that fail
+    assert [kind for kind, _ in parts] == list(verdict.KINDS)
+    for kind, part in parts:
+        assert "verdict" not in part and "kind" not in part
+        mine = table[table["kind"] == kind]["claim in the code"].tolist()
+        assert part["claim in the code"].tolist() == mine  # CLAIMS' order within a verdict
+    shown = [k for _, part in parts for k in part["claim in the code"]]
+    assert sorted(shown) == sorted(keys)
+    n = verdict.counts(table)
+    assert [len(p) for _, p in parts] == [n["robust"], n["hinges"], n["fails"]]
+    # a verdict no claim has gets no table
+    only = verdict.by_verdict(table[table["kind"] == "robust"])
+    assert [kind for kind, _ in only] == ["robust"]
 
 
 def _summary(idl_small: float, idl_large: float) -> pd.DataFrame:

@@ -281,6 +281,7 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
             {
                 "the paper says": f"“{sentence}” ({where})",
                 "verdict": f"{word} ({held} of {total})",
+                "holds under": f"{held} of {total}",
                 "why, in plain words": why,
                 # as code with a break opportunity (<wbr>, no character) after each "_", so
                 # that the column stays narrow and a copied key is the key itself
@@ -289,6 +290,23 @@ def verdict_table(judged: SweepClaims) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows)
+
+
+#: The verdicts in the order the book shows them (:func:`by_verdict`).
+KINDS = ("robust", "hinges on a guess", "fails throughout")
+
+
+def by_verdict(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    """A :func:`verdict_table` as one short table per verdict (:data:`KINDS`, the claims in
+    :data:`CLAIMS`' order within each): the verdict becomes the table's heading, so its rows
+    keep only how many readings the claim holds under, and each table stays well under a
+    screen tall where the whole one is two screens."""
+    parts = []
+    for kind in KINDS:
+        part = table[table["kind"] == kind].drop(columns=["verdict", "kind"])
+        if len(part):
+            parts.append((kind, part.reset_index(drop=True)))
+    return parts
 
 
 def counts(table: pd.DataFrame) -> dict[str, int]:
