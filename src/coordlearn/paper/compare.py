@@ -1,7 +1,8 @@
 """Ours beside the paper's: Tables II and III side by side, and Section V's claims checked by code.
 
 The committed results live in ``data/results/<reading>/`` (written by ``coordlearn
-reproduce``); the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
+reproduce``; where they are absent, a classroom version, :mod:`coordlearn.paper.classroom`);
+the paper's numbers in ``src/coordlearn/data/paper/reported_tables.csv``.
 Every claim of Section V is one :class:`Claim` of :data:`CLAIMS`: its text, where the paper
 makes it, its criterion, one number (its *margin*) computed from the :class:`Evidence` of a
 summary table (and, for Fig. 7's claims, the independent degrees), the :class:`Threshold` the
@@ -26,8 +27,8 @@ from scipy import stats
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.classroom import results_dir
 from coordlearn.params import Parameters
-from coordlearn.paths import results_dir
 
 READING_NAMES = ("literal", "identified")
 
@@ -332,12 +333,11 @@ def _jsal_size(e: Evidence) -> str:
     return f"Spearman rho(Q values, reward) = {_size_rho(e.table):+.2f} over the nine maps"
 
 
-def _q_share(t: pd.DataFrame) -> dict[str, float]:
+def _q_share(
+    t: pd.DataFrame, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
+) -> dict[str, float]:
     """Per map: IDL's Q values as a share of JSAL's."""
-    return {
-        d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values")
-        for d in SMALL_DOMAINS + LARGE_DOMAINS
-    }
+    return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in domains}
 
 
 def _largest_q_share(e: Evidence) -> float:
@@ -379,10 +379,21 @@ def _step_gap(e: Evidence) -> float:
     return _lowest(gaps)
 
 
+def _relation(a: float, b: float, digits: int = 1) -> str:
+    """``a`` and ``b`` with the sign that holds between them as printed ("12.5 < 17.1")."""
+    x, y = round(a, digits), round(b, digits)
+    sign = "<" if x < y else ">" if x > y else "="
+    return f"{a:.{digits}f} {sign} {b:.{digits}f}"
+
+
 def _step_order(e: Evidence) -> str:
-    return "; ".join(
-        "{} {:.1f} < {:.1f} < {:.1f}".format(d, *_steps(e.table, d)) for d in SMALL_DOMAINS
-    )
+    parts = []
+    for d in SMALL_DOMAINS:
+        il, idl, js = _steps(e.table, d)
+        # the signs that hold, so the numbers never print a false ordering
+        middle = _relation(idl, js).split(" ", 1)[1]
+        parts.append(f"{d} IL, IDL, JSAL: {_relation(il, idl)} {middle}")
+    return "; ".join(parts)
 
 
 def _step_intervals(t: pd.DataFrame, d: str) -> dict[str, float]:
@@ -636,9 +647,9 @@ def _why_step_order(e: Evidence) -> str:
     for d in SMALL_DOMAINS:
         il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
         if not STEP_ORDER.holds(idl - il):
-            parts.append(f"{d}: IL's {il:.1f} > IDL's {idl:.1f}")
+            parts.append(f"{d}: IL's {il:.1f} ≥ IDL's {idl:.1f}")
         if not STEP_ORDER.holds(js - idl):
-            parts.append(f"{d}: JSAL's {js:.1f} < IDL's {idl:.1f}")
+            parts.append(f"{d}: JSAL's {js:.1f} ≤ IDL's {idl:.1f}")
     js_ratio = [
         _value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS
     ]
@@ -846,6 +857,47 @@ CLAIMS: tuple[Claim, ...] = (
         needs_degrees=True,
     ),
 )
+
+
+def _on_maps_idl_beats_il(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
+    t = e.table
+    doms = [d for d in domains if d != "SUNY"]
+    margin = _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms])
+    numbers = "; ".join(
+        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs {_value(t, d, 'IL', 'reward'):.2f}"
+        for d in doms
+    )
+    return IDL_BEATS_IL.holds(margin), numbers
+
+
+def _on_maps_jsal_size(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
+    rho = _size_rho(e.table, domains)
+    maps = "the nine maps" if len(domains) == 9 else ", ".join(domains)
+    return SIZE_TREND.holds(rho), f"Spearman rho(Q values, reward) = {rho:+.2f} over {maps}"
+
+
+def _on_maps_q_share(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
+    share = _q_share(e.table, domains)
+    top = max(share, key=lambda d: share[d])
+    return Q_SHARE.holds(_highest(list(share.values()))), f"largest share {share[top]:.1%} ({top})"
+
+
+#: The claims whose criterion spans Tables II and III, with the check restricted to some maps:
+#: a table of the paper is judged only by what is claimed about its own maps (Table 8.B).  Each
+#: applies its claim's own threshold to the margin over those maps.
+SPANNING_CHECKS: dict[str, Callable[[Evidence, tuple[str, ...]], tuple[bool, str]]] = {
+    "idl_beats_il": _on_maps_idl_beats_il,
+    "jsal_worse_when_larger": _on_maps_jsal_size,
+    "idl_q_share": _on_maps_q_share,
+}
+
+
+def check_on_maps(key: str, e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
+    """A claim's check on some maps only: the criterion of a claim that spans both tables
+    (:data:`SPANNING_CHECKS`) applied to ``domains``, any other claim's check as it is."""
+    if key in SPANNING_CHECKS:
+        return SPANNING_CHECKS[key](e, domains)
+    return get_claim(key).check(e)
 
 
 def get_claim(key: str) -> Claim:

@@ -1,0 +1,320 @@
+"""The verdict in one minute: each claim of Section V as the paper states it, its verdict
+across the plausible readings and the reason in plain words (the opening of chapter 8).
+
+The claims and their criteria are :data:`coordlearn.paper.compare.CLAIMS`; the verdicts
+across the multiverse's plausible set are :func:`coordlearn.paper.robustness.conclusion`.
+This module adds what a reader needs first: the paper's own sentence for each claim
+(:data:`SENTENCES`), and for each a number in plain words (:data:`MEASURES`) that says how far
+our runs are from it, as the range over the plausible readings beside the paper's own value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value, conflict_cells
+from coordlearn.paper.robustness import SweepClaims
+
+#: The paper's words behind each claim (Section V-B, shortened with "..."), and where.
+SENTENCES: dict[str, tuple[str, str]] = {
+    "idl_beats_il": ("IDL outperforms the uncoordinated approach IL", "summary"),
+    "idl_near_jsal": (
+        "IDL can achieve a reward ... quite near to the optimal reward in approach JSAL",
+        "Table II",
+    ),
+    "idl_beats_cl": ("IDL performs better than the state-of-the-art approach CL", "summary"),
+    "idl_fewer_collisions": (
+        "IDL decreases the likelihood of collision compared with approaches CL and IL",
+        "Table II",
+    ),
+    "jsal_degrades_cmu": ("JSAL converges too slowly to reach an optimal value", "CMU"),
+    "jsal_worse_when_larger": (
+        "as the state and action sizes grow, the performance of JSAL decreases",
+        "Table III",
+    ),
+    "idl_q_share": (
+        "IDL reduces the computational complexity ... significantly compared with ... JSAL",
+        "Tables II, III",
+    ),
+    "idl_q_below_cl": (
+        "IDL reduces the computational complexity slightly compared with approach CL",
+        "Table II",
+    ),
+    "step_order": (
+        "the step number ... in IDL is a bit higher than ... in IL but much lower than ... in JSAL",
+        "Table II",
+    ),
+    "jsal_unstable": ("JSAL is the most unstable approach", "Table II"),
+    "il_good_large": (
+        "in some domains such as MIT, CIT, SUNY, and CMU, the IL approach can already "
+        "achieve a very good performance",
+        "Table III",
+    ),
+    "dependence_at_doorways": (
+        "the values of 1 - ξ in the conflicting states ... are much higher than ... "
+        "those 'safe' states",
+        "Fig. 7",
+    ),
+    "dependence_lower_tr": (
+        "the dependent degrees in domain TR are comparatively lower than those in the other "
+        "two domains",
+        "Fig. 7",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Measure:
+    """One number per table of results that says how a claim fares, in plain words:
+    ``words`` names it, ``value`` computes it from the evidence (NaN where it cannot be
+    computed, as for Fig. 7's degrees on the paper's table), ``fmt`` prints it."""
+
+    words: str
+    value: Callable[[Evidence], float]
+    fmt: str = "{:.2f}"
+
+
+def _reward(e: Evidence, d: str, a: str) -> float:
+    return _value(e.table, d, a, "reward")
+
+
+def _dependence(e: Evidence, d: str) -> pd.Series:
+    xi = e.degrees
+    if xi.empty:
+        return pd.Series(dtype=float)
+    g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
+    return 1.0 - g.set_index("cell")["independent_degree"]
+
+
+def _idl_over_il(e: Evidence) -> float:
+    return min(
+        _reward(e, d, "IDL") - _reward(e, d, "IL")
+        for d in SMALL_DOMAINS + LARGE_DOMAINS
+        if d != "SUNY"
+    )
+
+
+def _jsal_over_idl(e: Evidence) -> float:
+    return max(abs(_reward(e, d, "JSAL") - _reward(e, d, "IDL")) for d in SMALL_DOMAINS)
+
+
+def _idl_over_cl(e: Evidence) -> float:
+    return min(
+        _reward(e, d, "IDL") - max(_reward(e, d, "CL1"), _reward(e, d, "CL2"))
+        for d in SMALL_DOMAINS
+    )
+
+
+def _extra_collisions(e: Evidence) -> float:
+    def c(d: str, a: str) -> float:
+        return _value(e.table, d, a, "collision_fraction")
+
+    return max(c(d, "IDL") - min(c(d, a) for a in ("IL", "CL1", "CL2")) for d in SMALL_DOMAINS)
+
+
+def _il_over_jsal_cmu(e: Evidence) -> float:
+    return _reward(e, "CMU", "IL") - _reward(e, "CMU", "JSAL")
+
+
+def _size_rank_correlation(e: Evidence) -> float:
+    doms = SMALL_DOMAINS + LARGE_DOMAINS
+    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
+    reward = [_reward(e, d, "JSAL") for d in doms]
+    return float(stats.spearmanr(size, reward).statistic)
+
+
+def _largest_q_share(e: Evidence) -> float:
+    return max(_q_share(e.table).values())
+
+
+def _idl_minus_cl_q(e: Evidence) -> float:
+    return max(
+        _value(e.table, d, "IDL", "q_values")
+        - min(_value(e.table, d, "CL1", "q_values"), _value(e.table, d, "CL2", "q_values"))
+        for d in SMALL_DOMAINS
+    )
+
+
+def _step_order_maps(e: Evidence) -> float:
+    def s(d: str, a: str) -> float:
+        return _value(e.table, d, a, "steps")
+
+    return float(sum(s(d, "IL") < s(d, "IDL") < s(d, "JSAL") for d in SMALL_DOMAINS))
+
+
+def _jsal_widest_maps(e: Evidence) -> float:
+    count = 0
+    for d in SMALL_DOMAINS:
+        cis = {a: _value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+        finite = {a: v for a, v in cis.items() if np.isfinite(v)}
+        count += bool(finite) and max(finite, key=lambda a: finite[a]) == "JSAL"
+    return float(count)
+
+
+def _il_lowest_large(e: Evidence) -> float:
+    return min(_reward(e, d, "IL") for d in ("MIT", "CIT", "SUNY", "CMU"))
+
+
+def _doorway_excess(e: Evidence) -> float:
+    gaps = []
+    for d in SMALL_DOMAINS:
+        dep = _dependence(e, d)
+        if dep.empty:
+            return float("nan")
+        cells = conflict_cells(d, e.where)
+        gaps.append(float(dep.loc[cells].mean() - dep.drop(index=cells).mean()))
+    return min(gaps)
+
+
+def _tr_excess(e: Evidence) -> float:
+    means = {}
+    for d in SMALL_DOMAINS:
+        dep = _dependence(e, d)
+        if dep.empty:
+            return float("nan")
+        means[d] = float(dep.mean())
+    return means["TR"] - min(means["HG"], means["TTG"])
+
+
+#: For each claim, the number that says in plain words how it fares.
+MEASURES: dict[str, Measure] = {
+    "idl_beats_il": Measure("IDL's smallest lead over IL, 8 maps", _idl_over_il, "{:+.2f}"),
+    "idl_near_jsal": Measure("largest IDL-JSAL reward gap, small maps", _jsal_over_idl),
+    "idl_beats_cl": Measure(
+        "IDL's smallest lead over the better CL, small maps", _idl_over_cl, "{:+.2f}"
+    ),
+    "idl_fewer_collisions": Measure(
+        "IDL's collisions above the fewest of IL's and CL's, worst small map",
+        _extra_collisions,
+        "{:+.3f}",
+    ),
+    "jsal_degrades_cmu": Measure("IL's lead over JSAL on CMU", _il_over_jsal_cmu, "{:+.2f}"),
+    "jsal_worse_when_larger": Measure(
+        "rank correlation of JSAL's table size and reward", _size_rank_correlation, "{:+.2f}"
+    ),
+    "idl_q_share": Measure("IDL's largest share of JSAL's Q values", _largest_q_share, "{:.1%}"),
+    "idl_q_below_cl": Measure(
+        "IDL's Q values above the smaller CL's, worst small map", _idl_minus_cl_q, "{:+,.0f}"
+    ),
+    "step_order": Measure(
+        "small maps (of 3) whose Step is shortest for IL and longest for JSAL",
+        _step_order_maps,
+        "{:.0f}",
+    ),
+    "jsal_unstable": Measure(
+        "small maps (of 3) where JSAL's Step varies most", _jsal_widest_maps, "{:.0f}"
+    ),
+    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY, CMU", _il_lowest_large),
+    "dependence_at_doorways": Measure(
+        "dependence 1 - ξ on the shared cells above elsewhere, worst small map",
+        _doorway_excess,
+        "{:+.2f}",
+    ),
+    "dependence_lower_tr": Measure(
+        "TR's mean dependence above the lower of HG's and TTG's", _tr_excess, "{:+.3f}"
+    ),
+}
+
+
+def _fmt(measure: Measure, value: float) -> str:
+    return "n/a" if not np.isfinite(value) else measure.fmt.format(value)
+
+
+def _hinge_words(factor: str) -> str:
+    """The factor a claim hinges on most, in words (no field names)."""
+    from coordlearn.experiment.readings import resolve
+
+    if factor in ("", "nothing"):
+        return ""
+    if factor.endswith(" blocked cells"):
+        return f"which cell {factor.split()[0]}'s map lacks"
+    if factor.endswith(" cells"):
+        return f"the robots' start cells on {factor.split()[0]}"
+    try:
+        point = resolve(factor)
+    except KeyError:
+        return factor
+    return point.point + (" (an invented rule)" if point.invented else "")
+
+
+def verdict_table(judged: SweepClaims) -> pd.DataFrame:
+    """One row per claim, in :data:`CLAIMS`' order: the paper's sentence and where it says it,
+    the verdict across the readings of ``judged`` (the plausible set: robust, hinges on a
+    guess, fails throughout, :func:`coordlearn.paper.robustness.conclusion`) with the
+    number of readings under which it holds, the reason in plain words (:data:`MEASURES`:
+    our range over the readings, then the paper's own value, and for a claim that hinges on
+    a guess the open point it hinges on most) and the claim's key."""
+    from coordlearn.paper import robustness
+
+    conclusion = robustness.conclusion(judged).set_index("claim")
+    hinges = robustness.hinges(judged).set_index("claim")
+    shares = robustness.robust_claims.robust_shares(judged.verdicts).set_index("claim")
+    paper = Evidence(paper_tables(), pd.DataFrame(), "paper")
+    rows = []
+    for claim in CLAIMS:
+        measure = MEASURES[claim.key]
+        values = np.array([measure.value(e) for e in judged.evidence.values()], dtype=float)
+        low, high = np.nanmin(values), np.nanmax(values)
+        ours = (
+            _fmt(measure, low) if low == high else f"{_fmt(measure, low)} to {_fmt(measure, high)}"
+        )
+        theirs = (
+            "the paper's figure is not public"
+            if claim.needs_degrees
+            else f"paper {_fmt(measure, measure.value(paper))}"
+        )
+        word = str(conclusion.loc[claim.key, "verdict"])
+        held, total = (int(shares.loc[claim.key, k]) for k in ("holds", "readings"))
+        why = f"{measure.words}: {ours} ({theirs})"
+        hinge = _hinge_words(str(hinges.loc[claim.key, "hinges most on"]))
+        if word == "hinges on a guess" and hinge:
+            why += f"; it hinges most on {hinge}"
+        sentence, where = SENTENCES[claim.key]
+        rows.append(
+            {
+                "the paper says": f"“{sentence}” ({where})",
+                "verdict": f"{word} ({held} of {total})",
+                "holds under": f"{held} of {total}",
+                "why, in plain words": why,
+                # as code with a break opportunity (<wbr>, no character) after each "_", so
+                # that the column stays narrow and a copied key is the key itself
+                "claim in the code": "<code>" + claim.key.replace("_", "_<wbr>") + "</code>",
+                "kind": word,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+#: The verdicts in the order the book shows them (:func:`by_verdict`).
+KINDS = ("robust", "hinges on a guess", "fails throughout")
+
+
+def by_verdict(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    """A :func:`verdict_table` as one short table per verdict (:data:`KINDS`, the claims in
+    :data:`CLAIMS`' order within each): the verdict becomes the table's heading, so its rows
+    keep only how many readings the claim holds under, and each table stays well under a
+    screen tall where the whole one is two screens."""
+    parts = []
+    for kind in KINDS:
+        part = table[table["kind"] == kind].drop(columns=["verdict", "kind"])
+        if len(part):
+            parts.append((kind, part.reset_index(drop=True)))
+    return parts
+
+
+def counts(table: pd.DataFrame) -> dict[str, int]:
+    """How many claims of a :func:`verdict_table` are robust, hinge on a guess, fail."""
+    kinds = table["kind"].value_counts()
+    return {
+        "robust": int(kinds.get("robust", 0)),
+        "hinges": int(kinds.get("hinges on a guess", 0)),
+        "fails": int(kinds.get("fails throughout", 0)),
+        "claims": len(table),
+    }
