@@ -39,6 +39,7 @@ ROBOT_COLORS = ("#1f77b4", "#d62728")
 #: reading of a screen, and every other reading.
 READING_COLORS = {
     "identified": "#0072b2",
+    "first-identified": "#56b4e9",
     "literal": "#d55e00",
     "best": "#cc79a7",
     "other": "#999999",

@@ -128,11 +128,8 @@ def plausible_table(domain: str, plausible: pd.DataFrame | None = None) -> pd.Da
     paper = paper[paper["domain"] == domain]
     rows = [_row("paper", "", paper)]
     for _, c in mine.iterrows():
-        rows.append(
-            _row(
-                c["base"], _pair_text(c["pair"]), summary[summary["reading_id"] == c["reading_id"]]
-            )
-        )
+        runs = summary[summary["reading_id"] == c["reading_id"]]
+        rows.append(_row(BASE_LABELS[c["base"]], _pair_text(c["pair"]), runs))
     return pd.DataFrame(rows)
 
 

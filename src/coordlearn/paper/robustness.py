@@ -22,6 +22,11 @@ from coordlearn.experiment.readings import MAP_FIELDS, READINGS, resolve
 from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
 
+#: The sweep the book's verdicts rest on: the plausible set rebuilt with the robot cells of
+#: the exhaustive screen (:mod:`coordlearn.experiment.robot_cells`, ``data/sweep/plausible-cells``).
+#: ``data/sweep/plausible`` is the set before that study, which chapter 10 compares with it.
+VERDICT_SWEEP = "plausible-cells"
+
 
 def sweep_dir(name: str) -> Path:
     """The committed output folder of a sweep (``data/sweep/<name>``)."""
@@ -356,6 +361,25 @@ def conclusion(judged: SweepClaims) -> pd.DataFrame:
                 "what would settle it": settle,
             }
         )
+    return pd.DataFrame(rows)
+
+
+def before_after(before: SweepClaims, after: SweepClaims) -> pd.DataFrame:
+    """Per claim: its robust share and verdict (:func:`robust_verdict`) across two sweeps'
+    readings, ``before`` and ``after`` (chapter 10: the plausible set before and after the
+    robot-cell study)."""
+    rows = []
+    sides = {
+        "before": robust_claims.robust_shares(before.verdicts).set_index("claim"),
+        "after": robust_claims.robust_shares(after.verdicts).set_index("claim"),
+    }
+    for c in robust_claims.CLAIMS:
+        row: dict[str, object] = {"claim": c.key}
+        for side, shares in sides.items():
+            got = shares.loc[c.key]
+            row[f"share {side}"] = float(got["share"])
+            row[f"verdict {side}"] = robust_verdict(int(got["holds"]), int(got["readings"]))
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
