@@ -21,7 +21,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-PACKAGE_DATA = Path(__file__).resolve().parent / "data"
+#: The installed package's own folder (``coordlearn/``).
+PACKAGE_ROOT = Path(__file__).resolve().parent
+PACKAGE_DATA = PACKAGE_ROOT / "data"
 
 
 def maps_dir() -> Path:

@@ -70,7 +70,7 @@ def label() -> str:
 
 def _code_key() -> str:
     digest = hashlib.sha256()
-    package = Path(__file__).resolve().parents[1]
+    package = paths.PACKAGE_ROOT
     for path in sorted(package.rglob("*.py")):
         digest.update(path.relative_to(package).as_posix().encode())
         digest.update(path.read_bytes())
