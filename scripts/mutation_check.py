@@ -73,8 +73,10 @@ SHARE_TESTS = (
 
 
 def claim_tests(keys: str) -> tuple[str, ...]:
-    """The boundary cases of the claims named in ``keys`` (a ``-k`` expression)."""
-    return ("tests/test_claims_thresholds.py", "-k", keys)
+    """The boundary cases of the claims named in ``keys`` (a ``-k`` expression), and the
+    check of every threshold against the paper's words (the boundary cases follow whatever
+    threshold the code holds, so a changed threshold passes them alone)."""
+    return ("tests/test_claims_thresholds.py", "-k", f"({keys}) or papers_rule")
 
 
 @dataclass(frozen=True)
