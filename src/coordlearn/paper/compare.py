@@ -243,16 +243,22 @@ NOT_SUNY = tuple(d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY")
 IL_GOOD_MAPS = ("MIT", "CIT", "SUNY", "CMU")
 
 
-def _idl_minus_il(e: Evidence) -> float:
+#: Every map of Tables II and III: the maps of the claims that span both tables.
+ALL_MAPS = SMALL_DOMAINS + LARGE_DOMAINS
+
+
+def _idl_minus_il(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> float:
     t = e.table
-    return _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in NOT_SUNY])
+    doms = [d for d in domains if d in NOT_SUNY]
+    return _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms])
 
 
-def _idl_beats_il(e: Evidence) -> str:
+def _idl_beats_il(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
     t = e.table
     return "; ".join(
         f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs {_value(t, d, 'IL', 'reward'):.2f}"
-        for d in NOT_SUNY
+        for d in domains
+        if d in NOT_SUNY
     )
 
 
@@ -319,33 +325,32 @@ def _jsal_cmu(e: Evidence) -> str:
     return f"JSAL {a:.2f} vs IL {b:.2f}"
 
 
-def _size_rho(t: pd.DataFrame, doms: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS) -> float:
+def _size_rho(t: pd.DataFrame, doms: tuple[str, ...] = ALL_MAPS) -> float:
     size = [_value(t, d, "JSAL", "q_values") for d in doms]
     reward = [_value(t, d, "JSAL", "reward") for d in doms]
     return float(stats.spearmanr(size, reward).statistic)
 
 
-def _jsal_rho(e: Evidence) -> float:
-    return _size_rho(e.table)
+def _jsal_rho(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> float:
+    return _size_rho(e.table, domains)
 
 
-def _jsal_size(e: Evidence) -> str:
-    return f"Spearman rho(Q values, reward) = {_size_rho(e.table):+.2f} over the nine maps"
+def _jsal_size(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
+    maps = "the nine maps" if domains == ALL_MAPS else ", ".join(domains)
+    return f"Spearman rho(Q values, reward) = {_size_rho(e.table, domains):+.2f} over {maps}"
 
 
-def _q_share(
-    t: pd.DataFrame, domains: tuple[str, ...] = SMALL_DOMAINS + LARGE_DOMAINS
-) -> dict[str, float]:
+def _q_share(t: pd.DataFrame, domains: tuple[str, ...] = ALL_MAPS) -> dict[str, float]:
     """Per map: IDL's Q values as a share of JSAL's."""
     return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in domains}
 
 
-def _largest_q_share(e: Evidence) -> float:
-    return _highest(list(_q_share(e.table).values()))
+def _largest_q_share(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> float:
+    return _highest(list(_q_share(e.table, domains).values()))
 
 
-def _idl_q_share(e: Evidence) -> str:
-    share = _q_share(e.table)
+def _idl_q_share(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
+    share = _q_share(e.table, domains)
     return f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})"
 
 
@@ -859,45 +864,27 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-def _on_maps_idl_beats_il(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
-    t = e.table
-    doms = [d for d in domains if d != "SUNY"]
-    margin = _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms])
-    numbers = "; ".join(
-        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs {_value(t, d, 'IL', 'reward'):.2f}"
-        for d in doms
-    )
-    return IDL_BEATS_IL.holds(margin), numbers
+#: A margin or the numbers behind it, computed on the maps given.
+OnMaps = Callable[[Evidence, tuple[str, ...]], float | str]
 
-
-def _on_maps_jsal_size(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
-    rho = _size_rho(e.table, domains)
-    maps = "the nine maps" if len(domains) == 9 else ", ".join(domains)
-    return SIZE_TREND.holds(rho), f"Spearman rho(Q values, reward) = {rho:+.2f} over {maps}"
-
-
-def _on_maps_q_share(e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
-    share = _q_share(e.table, domains)
-    top = max(share, key=lambda d: share[d])
-    return Q_SHARE.holds(_highest(list(share.values()))), f"largest share {share[top]:.1%} ({top})"
-
-
-#: The claims whose criterion spans Tables II and III, with the check restricted to some maps:
-#: a table of the paper is judged only by what is claimed about its own maps (Table 8.B).  Each
-#: applies its claim's own threshold to the margin over those maps.
-SPANNING_CHECKS: dict[str, Callable[[Evidence, tuple[str, ...]], tuple[bool, str]]] = {
-    "idl_beats_il": _on_maps_idl_beats_il,
-    "jsal_worse_when_larger": _on_maps_jsal_size,
-    "idl_q_share": _on_maps_q_share,
+#: The claims whose criterion spans Tables II and III, with their margin and numbers on
+#: some maps only: a table of the paper is judged only by what is claimed about its own maps
+#: (Table 8.B), against the claim's own threshold.
+SPANNING_CHECKS: dict[str, tuple[OnMaps, OnMaps]] = {
+    "idl_beats_il": (_idl_minus_il, _idl_beats_il),
+    "jsal_worse_when_larger": (_jsal_rho, _jsal_size),
+    "idl_q_share": (_largest_q_share, _idl_q_share),
 }
 
 
 def check_on_maps(key: str, e: Evidence, domains: tuple[str, ...]) -> tuple[bool, str]:
     """A claim's check on some maps only: the criterion of a claim that spans both tables
     (:data:`SPANNING_CHECKS`) applied to ``domains``, any other claim's check as it is."""
-    if key in SPANNING_CHECKS:
-        return SPANNING_CHECKS[key](e, domains)
-    return get_claim(key).check(e)
+    claim = get_claim(key)
+    if key not in SPANNING_CHECKS:
+        return claim.check(e)
+    margin, numbers = SPANNING_CHECKS[key]
+    return claim.threshold.holds(float(margin(e, domains))), str(numbers(e, domains))
 
 
 def get_claim(key: str) -> Claim:
