@@ -398,19 +398,28 @@ def draw_domain(
 MIN_LABEL_SIZE = 9.0
 
 
-def _robot_callouts(ax: Axes, domain: Domain) -> bool:
-    """Mark the robots' cells on a map too fine for labels inside them: each start and goal
-    cell framed in its robot's colour (dashed for a goal), and one label per cell ("R1 / G2")
-    beside the map, at the nearer of its top and bottom edges, with a line to the cell.
-    Returns whether a label sits above the map (the title then needs more room)."""
-    any_above = False
+def _robot_marks(domain: Domain) -> dict[int, list[tuple[str, str, str]]]:
+    """Per marked cell, its marks in drawing order as (label, colour, line style): each
+    robot's start (R1, R2; solid) and goal (G1, G2, or one black G when the goal is shared;
+    dashed)."""
     marks: dict[int, list[tuple[str, str, str]]] = {}
     for k in (0, 1):
         marks.setdefault(domain.starts[k], []).append((f"R{k + 1}", ROBOT_COLORS[k], "-"))
     shared = domain.goals[0] == domain.goals[1]
     for k in (0,) if shared else (0, 1):
         color = "black" if shared else ROBOT_COLORS[k]
-        marks.setdefault(domain.goals[k], []).append(("G" if shared else f"G{k + 1}", color, "--"))
+        label = "G" if shared else f"G{k + 1}"
+        marks.setdefault(domain.goals[k], []).append((label, color, "--"))
+    return marks
+
+
+def _robot_callouts(ax: Axes, domain: Domain) -> bool:
+    """Mark the robots' cells on a map too fine for labels inside them: each start and goal
+    cell framed in its robot's colour (dashed for a goal), and one label per cell ("R1 / G2")
+    beside the map, at the nearer of its top and bottom edges, with a line to the cell.
+    Returns whether a label sits above the map (the title then needs more room)."""
+    any_above = False
+    marks = _robot_marks(domain)
     placed: dict[bool, list[int]] = {True: [], False: []}  # label columns above and below
     room = max(6, domain.width // 4)  # cells between two labels on one side
     for s, items in marks.items():
@@ -937,14 +946,7 @@ def mark_robot_cells(ax: Axes, domain: Domain, label_size: float | None = None) 
     map writes its value): a frame in the robot's colour (dashed for a goal) and a small
     label in the cell's top-left corner (R1, R2; G1, G2, or G when the goal is shared)."""
     size = 0.75 * (label_size if label_size is not None else _cell_label_size(ax, domain))
-    marks: dict[int, list[tuple[str, str, str]]] = {}
-    for k in (0, 1):
-        marks.setdefault(domain.starts[k], []).append((f"R{k + 1}", ROBOT_COLORS[k], "-"))
-    shared = domain.goals[0] == domain.goals[1]
-    for k in (0,) if shared else (0, 1):
-        color = "black" if shared else ROBOT_COLORS[k]
-        label = "G" if shared else f"G{k + 1}"
-        marks.setdefault(domain.goals[k], []).append((label, color, "--"))
+    marks = _robot_marks(domain)
     for s, items in marks.items():
         r, c = domain.coords[s]
         for i, (text, color, style) in enumerate(items):
