@@ -157,6 +157,15 @@ class ILResult:
     log: Log
 
 
+def own_target(i: int, s: Step, table, domain, cfg, params) -> float | None:
+    """Robot i's one-step target from its own table (``table[cell][action]``, eq. 2), after
+    step ``s``; None when the step teaches it nothing (``NO_UPDATE``)."""
+    b = bootstrap(i, s, domain.starts, cfg)
+    if b == NO_UPDATE:
+        return None
+    return target(s.rew[i], b, max(table[b]) if b >= 0 else 0.0, cfg, params)
+
+
 def il(domain, params, cfg, episodes: int, seed: int) -> ILResult:
     """Two independent Q-learners on their own cells (equation (2)), or with
     ``cfg.baseline_trace`` two Watkins Q(lambda) learners (lambda of Table I)."""
@@ -186,10 +195,9 @@ def il(domain, params, cfg, episodes: int, seed: int) -> ILResult:
             for i in (0, 1):
                 if not ep.active[i]:
                     continue
-                b = bootstrap(i, s, domain.starts, cfg)
-                if b == NO_UPDATE:
+                y = own_target(i, s, q[i], domain, cfg, params)
+                if y is None:
                     continue
-                y = target(s.rew[i], b, max(q[i][b]) if b >= 0 else 0.0, cfg, params)
                 delta = params.alpha * (y - q[i][ep.pos[i]][act[i]])
                 if cfg.baseline_trace:
                     traces[i].apply(lambda key, i=i: (q[i][key[0]], key[1]), delta, decay)
@@ -681,10 +689,9 @@ def idl(domain, params, cfg, episodes: int, seed: int, options=None) -> IDLResul
             for i in (0, 1):
                 if not ep.active[i]:
                     continue
-                b = bootstrap(i, s, domain.starts, cfg)
-                if b == NO_UPDATE:
+                y = own_target(i, s, q[i], domain, cfg, params)
+                if y is None:
                     continue
-                y = target(s.rew[i], b, max(q[i][b]) if b >= 0 else 0.0, cfg, params)
                 row = qc[i][js[i]] if from_qc[i] else q[i][ep.pos[i]]  # line 15 or 16
                 row[act[i]] += params.alpha * (y - row[act[i]])
             if s.collided:  # line 18: Algorithm 3 at a robot-robot collision
