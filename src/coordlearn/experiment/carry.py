@@ -54,7 +54,7 @@ import pandas as pd
 from coordlearn.experiment.grid_file import Grid, load_grid
 from coordlearn.experiment.output import OutputError, writer_lock
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
-from coordlearn.experiment.readings import LITERAL, Reading, resolve
+from coordlearn.experiment.readings import LITERAL, resolve
 from coordlearn.experiment.reporting import csv_text, write_csv_atomic
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
@@ -167,8 +167,9 @@ class Rerun:
             raise CarryError(f"--rerun {text!r}: {exc.args[0] if exc.args else exc}") from None
         return cls(name, tuple(values))
 
-    def matches(self, reading: Reading, approach: str) -> bool:
-        fields = reading.fields()
+    def matches(self, fields: dict[str, Any], approach: str) -> bool:
+        """Whether the cell of ``approach`` under a reading with ``fields`` (its
+        :meth:`Reading.fields`) is one of these."""
         return approach == self.approach and all(fields[k] == v for k, v in self.values)
 
 
@@ -216,9 +217,9 @@ def carry(
             f"grid's under code version {old}; nothing changed"
         )
     degrees = read_degrees(degrees_path) if degrees_path.exists() else None
-    readings = grid.readings()
+    fields = [r.fields() for r in grid.readings()] if rerun else []  # once per reading
     dropped = {
-        k for k in stored if any(r.matches(readings[mapping[k][1]], mapping[k][3]) for r in rerun)
+        k for k in stored if any(r.matches(fields[mapping[k][1]], mapping[k][3]) for r in rerun)
     }
     if dropped:
         runs = runs[~runs["run_key"].isin(dropped)].reset_index(drop=True)
