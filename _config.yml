@@ -113,7 +113,7 @@ sphinx:
     # ... and Sphinx's own numbering of equations (which numfig would switch on) too, so that
     # the paper's equations keep the paper's numbers
     math_numfig: false
-    # Markdown output of code cells (coordlearn.plotting.md_table) is parsed as MyST, so
+    # Markdown output of code cells (coordlearn.paper.tables.md_table) is parsed as MyST, so
     # tables come out as tables.
     nb_render_markdown_format: myst
     # Citations as (Author, year); Jupyter Book does not pass this key on from the top level.

@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from coordlearn import paths
-from coordlearn.paper import classroom, compare, plotting
+from coordlearn.paper import classroom, compare, tables
 
 
 @pytest.fixture
@@ -24,7 +24,7 @@ def test_committed_results_are_used_when_they_are_there(monkeypatch):
     assert classroom.results_dir("identified") == paths.results_dir("identified")
     assert not classroom.active()
     assert classroom.size_of("identified") == classroom.PAPER
-    assert "Classroom" not in plotting.md_table(pd.DataFrame({"a": [1]})).data
+    assert "Classroom" not in tables.md_table(pd.DataFrame({"a": [1]})).data
 
 
 def test_absent_results_are_computed_once_and_labelled(no_results, capsys):
@@ -42,7 +42,7 @@ def test_absent_results_are_computed_once_and_labelled(no_results, capsys):
     assert capsys.readouterr().out == ""
     assert classroom.active() and classroom.size_of("identified") == classroom.CLASSROOM
     assert classroom.size_of("literal") == classroom.PAPER  # not shown yet
-    table = plotting.md_table(pd.DataFrame({"a": [1.0]})).data
+    table = tables.md_table(pd.DataFrame({"a": [1.0]})).data
     assert table.rstrip().endswith(f"*{classroom.label()}*")
 
 

@@ -95,3 +95,44 @@ def test_imports_run_downwards_only():
                 if floor is not None and floor > own:
                     upward.append(f"{name} (floor {own}) imports {target} (floor {floor})")
     assert not upward, upward
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(SRC).with_suffix("")
+    return "coordlearn." + ".".join(rel.parts).removesuffix(".__init__")
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def test_no_module_uses_another_modules_private_names():
+    # a name another module needs is public (no leading underscore): private names may change
+    # without notice, so `from coordlearn.x import _y` or `x._y` across modules hides a contract
+    offenders = []
+    for path in sorted(SRC.rglob("*.py")):
+        name = _module_name(path)
+        modules = {}  # local alias -> imported coordlearn module
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                target = node.module
+                if not target.startswith("coordlearn"):
+                    continue
+                for a in node.names:
+                    if _private(a.name) and target != name:
+                        offenders.append(f"{name}:{node.lineno} imports {target}.{a.name}")
+                    modules[a.asname or a.name] = f"{target}.{a.name}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.startswith("coordlearn"):
+                        modules[a.asname or a.name] = a.name
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (
+                isinstance(node, ast.Attribute)
+                and _private(node.attr)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in modules
+                and modules[node.value.id] != name
+            ):
+                offenders.append(f"{name}:{node.lineno} uses {modules[node.value.id]}.{node.attr}")
+    assert not offenders, offenders

@@ -8,7 +8,7 @@ approach of Tables II and III, 5 runs of 2,000 episodes, the last 500 averaged) 
 :func:`coordlearn.paths.classroom_dir`, where the next chapter finds it.  The folder is keyed
 on the package's sources, so an edited package computes it afresh.  While a chapter shows
 classroom numbers (:func:`active`), every table it prints says so
-(:func:`coordlearn.paper.plotting.md_table`).
+(:func:`coordlearn.paper.tables.md_table`).
 """
 
 from __future__ import annotations

@@ -95,7 +95,7 @@ def side_by_side(
 # --------------------------------------------------------------------------- claims
 
 
-def _value(table: pd.DataFrame, domain: str, approach: str, col: str) -> float:
+def cell_value(table: pd.DataFrame, domain: str, approach: str, col: str) -> float:
     """``col`` of the (first) row of ``domain`` and ``approach``, nan when there is none
     (on the columns' arrays: the claims read thousands of values per sweep)."""
     hit = (table["domain"].to_numpy() == domain) & (table["approach"].to_numpy() == approach)
@@ -250,13 +250,15 @@ ALL_MAPS = SMALL_DOMAINS + LARGE_DOMAINS
 def _idl_minus_il(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> float:
     t = e.table
     doms = [d for d in domains if d in NOT_SUNY]
-    return _lowest([_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms])
+    return _lowest(
+        [cell_value(t, d, "IDL", "reward") - cell_value(t, d, "IL", "reward") for d in doms]
+    )
 
 
 def _idl_beats_il(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
     t = e.table
     return "; ".join(
-        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs {_value(t, d, 'IL', 'reward'):.2f}"
+        f"{d} {cell_value(t, d, 'IDL', 'reward'):.2f} vs {cell_value(t, d, 'IL', 'reward'):.2f}"
         for d in domains
         if d in NOT_SUNY
     )
@@ -264,7 +266,8 @@ def _idl_beats_il(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
 
 def _jsal_gaps(t: pd.DataFrame) -> dict[str, float]:
     return {
-        d: _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward") for d in SMALL_DOMAINS
+        d: cell_value(t, d, "JSAL", "reward") - cell_value(t, d, "IDL", "reward")
+        for d in SMALL_DOMAINS
     }
 
 
@@ -277,31 +280,31 @@ def _idl_near_jsal(e: Evidence) -> str:
 
 
 def _best_cl(t: pd.DataFrame, d: str, column: str = "reward") -> float:
-    return _highest([_value(t, d, "CL1", column), _value(t, d, "CL2", column)])
+    return _highest([cell_value(t, d, "CL1", column), cell_value(t, d, "CL2", column)])
 
 
 def _idl_over_cl(e: Evidence) -> float:
     t = e.table
-    return _lowest([_value(t, d, "IDL", "reward") - _best_cl(t, d) for d in SMALL_DOMAINS])
+    return _lowest([cell_value(t, d, "IDL", "reward") - _best_cl(t, d) for d in SMALL_DOMAINS])
 
 
 def _idl_beats_cl(e: Evidence) -> str:
     t = e.table
     return "; ".join(
-        f"{d} {_value(t, d, 'IDL', 'reward'):.2f} vs best CL {_best_cl(t, d):.2f}"
+        f"{d} {cell_value(t, d, 'IDL', 'reward'):.2f} vs best CL {_best_cl(t, d):.2f}"
         for d in SMALL_DOMAINS
     )
 
 
 def _least_other_collisions(t: pd.DataFrame, d: str) -> float:
-    return _lowest([_value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")])
+    return _lowest([cell_value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")])
 
 
 def _collision_lead(e: Evidence) -> float:
     t = e.table
     return _lowest(
         [
-            _least_other_collisions(t, d) - _value(t, d, "IDL", "collision_fraction")
+            _least_other_collisions(t, d) - cell_value(t, d, "IDL", "collision_fraction")
             for d in SMALL_DOMAINS
         ]
     )
@@ -310,24 +313,24 @@ def _collision_lead(e: Evidence) -> float:
 def _idl_fewer_collisions(e: Evidence) -> str:
     t = e.table
     return "; ".join(
-        f"{d} {_value(t, d, 'IDL', 'collision_fraction'):.2f} vs "
+        f"{d} {cell_value(t, d, 'IDL', 'collision_fraction'):.2f} vs "
         f"{_least_other_collisions(t, d):.2f}"
         for d in SMALL_DOMAINS
     )
 
 
 def _cmu_gap(e: Evidence) -> float:
-    return _value(e.table, "CMU", "IL", "reward") - _value(e.table, "CMU", "JSAL", "reward")
+    return cell_value(e.table, "CMU", "IL", "reward") - cell_value(e.table, "CMU", "JSAL", "reward")
 
 
 def _jsal_cmu(e: Evidence) -> str:
-    a, b = _value(e.table, "CMU", "JSAL", "reward"), _value(e.table, "CMU", "IL", "reward")
+    a, b = cell_value(e.table, "CMU", "JSAL", "reward"), cell_value(e.table, "CMU", "IL", "reward")
     return f"JSAL {a:.2f} vs IL {b:.2f}"
 
 
 def _size_rho(t: pd.DataFrame, doms: tuple[str, ...] = ALL_MAPS) -> float:
-    size = [_value(t, d, "JSAL", "q_values") for d in doms]
-    reward = [_value(t, d, "JSAL", "reward") for d in doms]
+    size = [cell_value(t, d, "JSAL", "q_values") for d in doms]
+    reward = [cell_value(t, d, "JSAL", "reward") for d in doms]
     return float(stats.spearmanr(size, reward).statistic)
 
 
@@ -340,39 +343,42 @@ def _jsal_size(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
     return f"Spearman rho(Q values, reward) = {_size_rho(e.table, domains):+.2f} over {maps}"
 
 
-def _q_share(t: pd.DataFrame, domains: tuple[str, ...] = ALL_MAPS) -> dict[str, float]:
+def q_shares(t: pd.DataFrame, domains: tuple[str, ...] = ALL_MAPS) -> dict[str, float]:
     """Per map: IDL's Q values as a share of JSAL's."""
-    return {d: _value(t, d, "IDL", "q_values") / _value(t, d, "JSAL", "q_values") for d in domains}
+    return {
+        d: cell_value(t, d, "IDL", "q_values") / cell_value(t, d, "JSAL", "q_values")
+        for d in domains
+    }
 
 
 def _largest_q_share(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> float:
-    return _highest(list(_q_share(e.table, domains).values()))
+    return _highest(list(q_shares(e.table, domains).values()))
 
 
 def _idl_q_share(e: Evidence, domains: tuple[str, ...] = ALL_MAPS) -> str:
-    share = _q_share(e.table, domains)
+    share = q_shares(e.table, domains)
     return f"largest share {max(share.values()):.1%} ({max(share, key=lambda d: share[d])})"
 
 
 def _smaller_cl(t: pd.DataFrame, d: str) -> float:
-    return _lowest([_value(t, d, "CL1", "q_values"), _value(t, d, "CL2", "q_values")])
+    return _lowest([cell_value(t, d, "CL1", "q_values"), cell_value(t, d, "CL2", "q_values")])
 
 
 def _q_below_cl(e: Evidence) -> float:
     t = e.table
-    return _lowest([_smaller_cl(t, d) - _value(t, d, "IDL", "q_values") for d in SMALL_DOMAINS])
+    return _lowest([_smaller_cl(t, d) - cell_value(t, d, "IDL", "q_values") for d in SMALL_DOMAINS])
 
 
 def _idl_q_below_cl(e: Evidence) -> str:
     t = e.table
     return "; ".join(
-        f"{d} {_value(t, d, 'IDL', 'q_values'):.0f} vs {_smaller_cl(t, d):.0f}"
+        f"{d} {cell_value(t, d, 'IDL', 'q_values'):.0f} vs {_smaller_cl(t, d):.0f}"
         for d in SMALL_DOMAINS
     )
 
 
 def _steps(t: pd.DataFrame, d: str) -> tuple[float, float, float]:
-    il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
+    il, idl, js = (cell_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
     return il, idl, js
 
 
@@ -402,7 +408,7 @@ def _step_order(e: Evidence) -> str:
 
 
 def _step_intervals(t: pd.DataFrame, d: str) -> dict[str, float]:
-    return {a: _value(t, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+    return {a: cell_value(t, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
 
 
 def _jsal_interval_lead(e: Evidence) -> float:
@@ -430,11 +436,11 @@ def _jsal_unstable(e: Evidence) -> str:
 
 
 def _il_lowest_large(e: Evidence) -> float:
-    return _lowest([_value(e.table, d, "IL", "reward") for d in IL_GOOD_MAPS])
+    return _lowest([cell_value(e.table, d, "IL", "reward") for d in IL_GOOD_MAPS])
 
 
 def _il_good_large(e: Evidence) -> str:
-    return "; ".join(f"{d} {_value(e.table, d, 'IL', 'reward'):.2f}" for d in IL_GOOD_MAPS)
+    return "; ".join(f"{d} {cell_value(e.table, d, 'IL', 'reward'):.2f}" for d in IL_GOOD_MAPS)
 
 
 def _dependence(e: Evidence, d: str) -> pd.Series | None:
@@ -511,8 +517,8 @@ def _fmt_list(items: list[str], empty: str) -> str:
 def _cause(t: pd.DataFrame, d: str, worse: str, better: str) -> str:
     """Why ``worse`` earns less than ``better`` on ``d``: collisions (each costs about
     COLLISION_COST) when they explain at least half of the reward difference, else arrivals."""
-    gap = _value(t, d, better, "reward") - _value(t, d, worse, "reward")
-    cw, cb = (_value(t, d, a, "collision_fraction") for a in (worse, better))
+    gap = cell_value(t, d, better, "reward") - cell_value(t, d, worse, "reward")
+    cw, cb = (cell_value(t, d, a, "collision_fraction") for a in (worse, better))
     if COLLISION_COST * (cw - cb) >= 0.5 * gap:
         return f"{d}: {worse} collides more ({cw:.3f} vs {cb:.3f})"
     return f"{d}: not collisions ({cw:.3f} vs {cb:.3f}) but fewer arrivals"
@@ -524,10 +530,14 @@ def _why_idl_beats_il(e: Evidence) -> str:
     bad = [
         d
         for d in doms
-        if not IDL_BEATS_IL.holds(_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward"))
+        if not IDL_BEATS_IL.holds(
+            cell_value(t, d, "IDL", "reward") - cell_value(t, d, "IL", "reward")
+        )
     ]
     if not bad:
-        gain = min(_value(t, d, "IDL", "reward") - _value(t, d, "IL", "reward") for d in doms)
+        gain = min(
+            cell_value(t, d, "IDL", "reward") - cell_value(t, d, "IL", "reward") for d in doms
+        )
         return f"IDL ahead on all {len(doms)} maps (smallest margin {gain:.2f})"
     return f"fails on {len(bad)} of {len(doms)} maps: " + "; ".join(
         _cause(t, d, "IDL", "IL") for d in bad
@@ -538,8 +548,10 @@ def _why_idl_near_jsal(e: Evidence) -> str:
     t = e.table
     parts = []
     for d in SMALL_DOMAINS:
-        gap = _value(t, d, "JSAL", "reward") - _value(t, d, "IDL", "reward")
-        dc = _value(t, d, "IDL", "collision_fraction") - _value(t, d, "JSAL", "collision_fraction")
+        gap = cell_value(t, d, "JSAL", "reward") - cell_value(t, d, "IDL", "reward")
+        dc = cell_value(t, d, "IDL", "collision_fraction") - cell_value(
+            t, d, "JSAL", "collision_fraction"
+        )
         if NEAR.holds(abs(gap)):
             parts.append(f"{d}: within {NEAR.value:g} ({gap:+.2f})")
         elif COLLISION_COST * dc >= 0.7 * gap:
@@ -558,9 +570,9 @@ def _why_idl_beats_cl(e: Evidence) -> str:
     t = e.table
     parts = []
     for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "reward")
-        best = max(("CL1", "CL2"), key=lambda x: _value(t, d, x, "reward"))
-        if not IDL_BEATS_CL.holds(a - _value(t, d, best, "reward")):
+        a = cell_value(t, d, "IDL", "reward")
+        best = max(("CL1", "CL2"), key=lambda x: cell_value(t, d, x, "reward"))
+        if not IDL_BEATS_CL.holds(a - cell_value(t, d, best, "reward")):
             parts.append(_cause(t, d, "IDL", best))
     return _fmt_list(parts, "IDL ahead of both CL rows on HG, TTG and TR")
 
@@ -569,8 +581,8 @@ def _why_idl_fewer_collisions(e: Evidence) -> str:
     t = e.table
     parts = []
     for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "collision_fraction")
-        others = {x: _value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")}
+        a = cell_value(t, d, "IDL", "collision_fraction")
+        others = {x: cell_value(t, d, x, "collision_fraction") for x in ("IL", "CL1", "CL2")}
         low = min(others, key=lambda x: others[x])
         if not FEWER_COLLISIONS.holds(others[low] - a):
             parts.append(f"{d}: {low} {others[low]:.3f} < IDL {a:.3f}")
@@ -579,13 +591,13 @@ def _why_idl_fewer_collisions(e: Evidence) -> str:
 
 def _why_jsal_cmu(e: Evidence) -> str:
     t = e.table
-    q = _value(t, "CMU", "JSAL", "q_values")
-    js, il = _value(t, "CMU", "JSAL", "reward"), _value(t, "CMU", "IL", "reward")
+    q = cell_value(t, "CMU", "JSAL", "q_values")
+    js, il = cell_value(t, "CMU", "JSAL", "reward"), cell_value(t, "CMU", "IL", "reward")
     if CMU_GAP.holds(il - js):
         return (
             f"{q:,.0f} joint Q values are not learnt in 10,000 episodes: JSAL's Step "
-            f"{_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
-            f"{_value(t, 'CMU', 'IL', 'steps'):.1f}"
+            f"{cell_value(t, 'CMU', 'JSAL', 'steps'):.1f} vs IL's "
+            f"{cell_value(t, 'CMU', 'IL', 'steps'):.1f}"
         )
     if il < 10.0:
         return (
@@ -600,8 +612,8 @@ def _why_jsal_size(e: Evidence) -> str:
 
     def rho(doms: list[str]) -> float:
         return stats.spearmanr(
-            [_value(t, d, "JSAL", "q_values") for d in doms],
-            [_value(t, d, "JSAL", "reward") for d in doms],
+            [cell_value(t, d, "JSAL", "q_values") for d in doms],
+            [cell_value(t, d, "JSAL", "reward") for d in doms],
         ).statistic
 
     without = rho([d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "CMU"])
@@ -611,18 +623,20 @@ def _why_jsal_size(e: Evidence) -> str:
 
 
 def _idl_joint_states(t: pd.DataFrame, d: str) -> float:
-    return _value(t, d, "IDL", "states") - load_domain(d).n_cells
+    return cell_value(t, d, "IDL", "states") - load_domain(d).n_cells
 
 
 def _why_idl_q_share(e: Evidence) -> str:
     t = e.table
     doms = SMALL_DOMAINS + LARGE_DOMAINS
-    share = _q_share(t)
+    share = q_shares(t)
     bad = [d for d in doms if not Q_SHARE.holds(share[d])]
     if not bad:
         return f"IDL's share of JSAL's Q values stays below {Q_SHARE.value:.0%} on all nine maps"
     paper = paper_tables()
-    added = [_value(paper, d, "IDL", "states") - _value(paper, d, "IL", "states") for d in doms]
+    added = [
+        cell_value(paper, d, "IDL", "states") - cell_value(paper, d, "IL", "states") for d in doms
+    ]
     return (
         "; ".join(
             f"{d}: {share[d]:.1%}, IDL holds {_idl_joint_states(t, d):.1f} joint states per robot"
@@ -636,8 +650,8 @@ def _why_idl_q_below_cl(e: Evidence) -> str:
     t = e.table
     parts = []
     for d in SMALL_DOMAINS:
-        a = _value(t, d, "IDL", "q_values")
-        b = min(_value(t, d, "CL1", "q_values"), _value(t, d, "CL2", "q_values"))
+        a = cell_value(t, d, "IDL", "q_values")
+        b = min(cell_value(t, d, "CL1", "q_values"), cell_value(t, d, "CL2", "q_values"))
         if not BELOW_CL.holds(b - a):
             parts.append(f"{d}: {_idl_joint_states(t, d):.1f} joint states per robot")
     if not parts:
@@ -650,13 +664,14 @@ def _why_step_order(e: Evidence) -> str:
     parts = []
     paper = paper_tables()
     for d in SMALL_DOMAINS:
-        il, idl, js = (_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
+        il, idl, js = (cell_value(t, d, a, "steps") for a in ("IL", "IDL", "JSAL"))
         if not STEP_ORDER.holds(idl - il):
             parts.append(f"{d}: IL's {il:.1f} ≥ IDL's {idl:.1f}")
         if not STEP_ORDER.holds(js - idl):
             parts.append(f"{d}: JSAL's {js:.1f} ≤ IDL's {idl:.1f}")
     js_ratio = [
-        _value(t, d, "JSAL", "steps") / _value(paper, d, "JSAL", "steps") for d in SMALL_DOMAINS
+        cell_value(t, d, "JSAL", "steps") / cell_value(paper, d, "JSAL", "steps")
+        for d in SMALL_DOMAINS
     ]
     tail = f"our JSAL's Step is {min(js_ratio):.0%} to {max(js_ratio):.0%} of the paper's"
     return _fmt_list(parts, "the order holds on HG, TTG and TR") + "; " + tail
@@ -665,8 +680,8 @@ def _why_step_order(e: Evidence) -> str:
 def _why_jsal_unstable(e: Evidence) -> str:
     paper = paper_tables()
     parts = [
-        f"{d}: JSAL's Step interval {_value(e.table, d, 'JSAL', 'steps_ci95'):.2f} "
-        f"(paper {_value(paper, d, 'JSAL', 'steps_ci95'):.2f})"
+        f"{d}: JSAL's Step interval {cell_value(e.table, d, 'JSAL', 'steps_ci95'):.2f} "
+        f"(paper {cell_value(paper, d, 'JSAL', 'steps_ci95'):.2f})"
         for d in SMALL_DOMAINS
     ]
     return "our JSAL runs agree with one another: " + "; ".join(parts)
@@ -674,12 +689,12 @@ def _why_jsal_unstable(e: Evidence) -> str:
 
 def _why_il_good_large(e: Evidence) -> str:
     t = e.table
-    bad = [d for d in IL_GOOD_MAPS if not IL_GOOD.holds(_value(t, d, "IL", "reward"))]
+    bad = [d for d in IL_GOOD_MAPS if not IL_GOOD.holds(cell_value(t, d, "IL", "reward"))]
     if not bad:
         return f"IL above {IL_GOOD.value:g} on all four maps"
     return "; ".join(
-        f"{d}: IL reward {_value(t, d, 'IL', 'reward'):.2f} with collisions "
-        f"{_value(t, d, 'IL', 'collision_fraction'):.3f}: not collisions but robots "
+        f"{d}: IL reward {cell_value(t, d, 'IL', 'reward'):.2f} with collisions "
+        f"{cell_value(t, d, 'IL', 'collision_fraction'):.3f}: not collisions but robots "
         f"that seldom reach their goals"
         for d in bad
     )
@@ -955,8 +970,8 @@ def headline(
     for d in SMALL_DOMAINS + LARGE_DOMAINS:
         row: dict[str, object] = {"domain": d}
         for a in approaches:
-            row[f"{a} paper"] = _value(paper, d, a, "reward")
+            row[f"{a} paper"] = cell_value(paper, d, a, "reward")
             for name, table in summaries.items():
-                row[f"{a} {name}"] = _value(table, d, a, "reward")
+                row[f"{a} {name}"] = cell_value(table, d, a, "reward")
         rows.append(row)
     return pd.DataFrame(rows)

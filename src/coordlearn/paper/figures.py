@@ -1,7 +1,7 @@
 """The paper's Figs. 5 to 7 from the committed results, each with a table of its numbers.
 
 Every generator reads the CSV files of ``data/results/<reading>/`` (written by ``coordlearn
-reproduce``; see :mod:`coordlearn.reporting` for their formats) and returns
+reproduce``; see :mod:`coordlearn.experiment.reporting` for their formats) and returns
 ``(figure, table)``: a matplotlib ``Figure`` built without pyplot and a pandas ``DataFrame``
 of the numbers the figure shows.
 

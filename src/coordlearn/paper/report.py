@@ -17,6 +17,7 @@ from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS, l
 from coordlearn.experiment import identify
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.compare import cell_value
 
 #: The study's candidates that switch the baselines to Q(lambda), and what each is compared
 #: with: the same reading with one-step Q-learning.
@@ -82,7 +83,7 @@ def reconstructions() -> pd.DataFrame:
         domain = load_domain(name)
         header = domain.header
         figure = str(header.get("figure", name)).replace(" of the paper", "")
-        n_paper = int(_value(paper, name, "IL", "states"))
+        n_paper = int(cell_value(paper, name, "IL", "states"))
         rows.append(
             {
                 "what": f"{figure}: {name} map",
@@ -110,11 +111,6 @@ def reconstructions() -> pd.DataFrame:
         }
     )
     return pd.DataFrame(rows)
-
-
-def _value(table: pd.DataFrame, domain: str, approach: str, column: str) -> float:
-    hit = table[(table["domain"] == domain) & (table["approach"] == approach)]
-    return float(hit[column].iloc[0])
 
 
 def fits(summary: pd.DataFrame, domains: tuple[str, ...], approaches: tuple[str, ...]) -> int:
@@ -235,7 +231,7 @@ def _maps_why(names: tuple[str, ...]) -> str:
     paper = paper_tables()
     differ = []
     for name in names:
-        n, n_paper = load_domain(name).n_cells, int(_value(paper, name, "IL", "states"))
+        n, n_paper = load_domain(name).n_cells, int(cell_value(paper, name, "IL", "states"))
         if n != n_paper:
             differ.append(f"{name} {n} against {n_paper}")
     same = len(names) - len(differ)

@@ -1,22 +1,58 @@
-"""The tables that chapters 6 and 7 (small and large domains) share: our results beside the
-paper's, per domain and approach, built from the summaries of :mod:`coordlearn.paper.compare`.
+"""The book's tables: :func:`md_table`, how every chapter writes a DataFrame as a Markdown
+table, and the tables that chapters 6 and 7 (small and large domains) share: our results beside
+the paper's, per domain and approach, built from the summaries of
+:mod:`coordlearn.paper.compare`.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 
+import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import Domain
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.learners import approach_names
+from coordlearn.paper import classroom
 from coordlearn.paper.compare import READING_NAMES, side_by_side
 
 #: The interval column of each measure of Tables II and III.
 CI = {"reward": "reward_ci95", "collision_fraction": "collision_ci95", "steps": "steps_ci95"}
 COUNTS = {"states": "States", "actions": "Actions", "q_values": "Q values"}
+
+
+def md_table(frame: pd.DataFrame, floatfmt: str | dict[str, str] = "{:.4g}", index: bool = False):
+    """A DataFrame as a Markdown table (an IPython ``Markdown`` object).
+
+    myst-nb renders it as a table of the book (``nb_render_markdown_format: myst``); nbval
+    compares its text.  ``floatfmt`` is a format string for every float column, or a dict of
+    format strings per column.
+    """
+    from IPython.display import Markdown
+
+    df = frame.reset_index() if index else frame
+    cols = [str(c) for c in df.columns]
+
+    def fmt(col: str, v: object) -> str:
+        if isinstance(v, (float, np.floating)):
+            if math.isnan(v):
+                return "–"
+            f = floatfmt.get(col, "{:.4g}") if isinstance(floatfmt, dict) else floatfmt
+            return f.format(v)
+        return str(v).replace("|", "\\|").replace("\n", " ")
+
+    lines = [
+        "| " + " | ".join(c.replace("|", "\\|") for c in cols) + " |",
+        "|" + "|".join("---" for _ in cols) + "|",
+    ]
+    for row in df.itertuples(index=False):
+        lines.append("| " + " | ".join(fmt(c, v) for c, v in zip(cols, row)) + " |")
+    if classroom.active():  # the chapter shows classroom numbers: every table says so
+        lines += ["", f"*{classroom.label()}*"]
+    return Markdown("\n".join(lines))
 
 
 def departures(

@@ -19,7 +19,7 @@ from scipy import stats
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper.compare import CLAIMS, Evidence, _q_share, _value, conflict_cells
+from coordlearn.paper.compare import CLAIMS, Evidence, cell_value, conflict_cells, q_shares
 from coordlearn.paper.robustness import SweepClaims
 
 #: The paper's words behind each claim (Section V-B, shortened with "..."), and where.
@@ -82,7 +82,7 @@ class Measure:
 
 
 def _reward(e: Evidence, d: str, a: str) -> float:
-    return _value(e.table, d, a, "reward")
+    return cell_value(e.table, d, a, "reward")
 
 
 def _dependence(e: Evidence, d: str) -> pd.Series:
@@ -114,7 +114,7 @@ def _idl_over_cl(e: Evidence) -> float:
 
 def _extra_collisions(e: Evidence) -> float:
     def c(d: str, a: str) -> float:
-        return _value(e.table, d, a, "collision_fraction")
+        return cell_value(e.table, d, a, "collision_fraction")
 
     return max(c(d, "IDL") - min(c(d, a) for a in ("IL", "CL1", "CL2")) for d in SMALL_DOMAINS)
 
@@ -125,26 +125,26 @@ def _il_over_jsal_cmu(e: Evidence) -> float:
 
 def _size_rank_correlation(e: Evidence) -> float:
     doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [_value(e.table, d, "JSAL", "q_values") for d in doms]
+    size = [cell_value(e.table, d, "JSAL", "q_values") for d in doms]
     reward = [_reward(e, d, "JSAL") for d in doms]
     return float(stats.spearmanr(size, reward).statistic)
 
 
 def _largest_q_share(e: Evidence) -> float:
-    return max(_q_share(e.table).values())
+    return max(q_shares(e.table).values())
 
 
 def _idl_minus_cl_q(e: Evidence) -> float:
     return max(
-        _value(e.table, d, "IDL", "q_values")
-        - min(_value(e.table, d, "CL1", "q_values"), _value(e.table, d, "CL2", "q_values"))
+        cell_value(e.table, d, "IDL", "q_values")
+        - min(cell_value(e.table, d, "CL1", "q_values"), cell_value(e.table, d, "CL2", "q_values"))
         for d in SMALL_DOMAINS
     )
 
 
 def _step_order_maps(e: Evidence) -> float:
     def s(d: str, a: str) -> float:
-        return _value(e.table, d, a, "steps")
+        return cell_value(e.table, d, a, "steps")
 
     return float(sum(s(d, "IL") < s(d, "IDL") < s(d, "JSAL") for d in SMALL_DOMAINS))
 
@@ -152,7 +152,9 @@ def _step_order_maps(e: Evidence) -> float:
 def _jsal_widest_maps(e: Evidence) -> float:
     count = 0
     for d in SMALL_DOMAINS:
-        cis = {a: _value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
+        cis = {
+            a: cell_value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")
+        }
         finite = {a: v for a, v in cis.items() if np.isfinite(v)}
         count += bool(finite) and max(finite, key=lambda a: finite[a]) == "JSAL"
     return float(count)
