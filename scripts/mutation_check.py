@@ -108,8 +108,16 @@ MUTATIONS: tuple[Mutation, ...] = (
         IL_TESTS,
     ),
     Mutation(
-        "trace-decay-lambda-only",
+        "step-wall-free",
         "src/coordlearn/env/dynamics.py",
+        "return (0.0 if failed else k.wall_reward), False",
+        "return 0.0, False",
+        "the step forgets the paper's -1 for a wall bump",
+        IL_TESTS,
+    ),
+    Mutation(
+        "trace-decay-lambda-only",
+        "src/coordlearn/env/config.py",
         "float(params.gamma * params.trace_decay),",
         "float(params.trace_decay),",
         "a wrong discount: the traces decay by lambda instead of gamma * lambda",
@@ -125,7 +133,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "td-target-double-discount",
-        "src/coordlearn/env/dynamics.py",
+        "src/coordlearn/learners/rules.py",
         "target += k.gamma * next_max",
         "target += k.gamma * k.gamma * next_max",
         "a wrong discount in the shared one-step target (every learner)",
@@ -175,7 +183,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "cl-region-strict",
-        "src/coordlearn/learners/cl.py",
+        "src/coordlearn/learners/cl_regions.py",
         "2 * dist[s, z] <= radius:\n                region[s] = True",
         "2 * dist[s, z] < radius:\n                region[s] = True",
         "a window one step too narrow: the region leaves out the cells at R/2",

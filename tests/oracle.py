@@ -27,8 +27,8 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.params import Parameters
 
 TERMINAL = -1  # the update target is the reward alone

@@ -18,10 +18,10 @@ convention, written out once here:
 
 * epsilon-greedy (Section V-A, fixed epsilon): one uniform u; if u < epsilon the action is
   ``int(u / epsilon * n)`` ("reuse the draw: u / epsilon is uniform on [0, 1) given u <
-  epsilon", :func:`coordlearn.env.dynamics.epsilon_greedy`); else the greedy action;
+  epsilon", :func:`coordlearn.learners.rules.epsilon_greedy`); else the greedy action;
 * a greedy choice with random ties is reservoir sampling over the row in order: each entry
   equal to the best so far is one more tie, and replaces the choice when a fresh uniform
-  times the number of ties is below 1 (:func:`coordlearn.env.dynamics.greedy`);
+  times the number of ties is below 1 (:func:`coordlearn.learners.rules.greedy`);
 * a uniform joint action of JSAL and CL (and a robot's own exploring part of one) is
   ``randint(16)`` (``randint(4)``) after the uniform that decided to explore;
 * the robots decide in order, robot 1 first; IDL draws its tau (Algorithm 2, line 4)

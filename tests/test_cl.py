@@ -8,7 +8,8 @@ import pytest
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners import get_approach
-from coordlearn.learners.cl import CENTRE_RULES, CL, CLOptions, cl_counts, find_centres, mark_region
+from coordlearn.learners.cl import CL, CLOptions, cl_counts
+from coordlearn.learners.cl_regions import CENTRE_RULES, find_centres, mark_region
 from coordlearn.learners.il import IL
 from coordlearn.params import Parameters
 

@@ -14,21 +14,10 @@ from hypothesis.errors import InvalidArgument
 
 import oracle
 from coordlearn.env import rng
+from coordlearn.env.config import COLLISION_UPDATES, DynamicsConfig, kernel_args, ordered_moves
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import (
-    COLLISION_UPDATES,
-    DynamicsConfig,
-    StepArrays,
-    World,
-    advance,
-    bootstrap_cell,
-    env_step,
-    epsilon_greedy,
-    greedy,
-    kernel_args,
-    ordered_moves,
-    td_target,
-)
+from coordlearn.env.dynamics import StepArrays, World, advance, env_step
+from coordlearn.learners.rules import bootstrap_cell, epsilon_greedy, greedy, td_target
 from coordlearn.params import Parameters
 
 PARAMS = Parameters()

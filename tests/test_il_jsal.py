@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import oracle
+from coordlearn.env.config import ordered_moves
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import ordered_moves
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, LITERAL
 from coordlearn.learners.il import IL
 from coordlearn.learners.jsal import JSAL

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from coordlearn.env import rng
+from coordlearn.env.config import DynamicsConfig, kernel_args
 from coordlearn.env.domains import load_domain
-from coordlearn.env.dynamics import DynamicsConfig, kernel_args
 from coordlearn.learners import traces
 from coordlearn.learners.idl import adjust_degrees, diffusion_matrix, normalise_xi
 from coordlearn.learners.jsal import jsal_greedy, jsal_max

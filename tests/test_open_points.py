@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
 
-from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.experiment.readings import (
     FIRST_IDENTIFIED,
     FIXED_DECISIONS,
@@ -22,7 +23,7 @@ from coordlearn.experiment.readings import (
 from coordlearn.learners import Approach, register, unregister
 from coordlearn.learners.cl import CLOptions
 from coordlearn.learners.idl import IDLOptions
-from coordlearn.open_points import coerce, open_point, open_points
+from coordlearn.open_points import check_closed, code, coerce, open_point, open_points
 
 
 @pytest.mark.parametrize("config", [DynamicsConfig, IDLOptions, CLOptions])
@@ -33,6 +34,13 @@ def test_every_field_is_a_declared_open_point(config):
         assert default in op.values, op.name  # the literal value is a defensible one
         assert op.evidence.startswith("["), op.name
         assert "{" in op.wording, op.name
+
+
+@pytest.mark.parametrize("config", [DynamicsConfig, IDLOptions, CLOptions])
+def test_every_open_point_is_in_its_class_docstring(config):
+    # the docstring's "Attributes:" list is what help() and the API pages show a user
+    listed = re.findall(r"^ {8}(\w+):", config.__doc__, re.MULTILINE)
+    assert listed == [op.name for op, _ in open_points(config)]
 
 
 def test_departures_are_generated_from_the_declarations():
@@ -155,3 +163,85 @@ def test_one_field_adds_an_open_point_of_a_new_approach():
     finally:
         unregister("DOOR")
     assert "door.patience" not in LITERAL.fields()
+
+
+CLOSED = {
+    DynamicsConfig: (
+        "collision_update",
+        "tie_break",
+        "jsal_exploration",
+        "jsal_arrived",
+        "step_metric",
+    ),
+    IDLOptions: (
+        "decay",
+        "normalise",
+        "vision_metric",
+        "qc_init",
+        "trajectory_reset",
+        "conflict_cell",
+    ),
+    CLOptions: ("centre_rule", "seen_outside", "joint_exploration"),
+}
+
+
+@pytest.mark.parametrize("config", list(CLOSED))
+def test_closed_points_refuse_other_values_from_their_declaration(config):
+    closed = tuple(op.name for op, _ in open_points(config) if op.closed)
+    assert closed == CLOSED[config]
+    for op, _ in open_points(config):
+        if not op.closed:
+            continue
+        for value in op.values:  # every declared value is accepted
+            config(**{op.name: value})
+        allowed = ", ".join(op.values)
+        with pytest.raises(ValueError, match=f"^{op.name} must be one of {allowed}, got 'bogus'$"):
+            config(**{op.name: "bogus"})
+
+
+def test_a_closed_point_declared_on_a_new_class_is_checked_and_coded():
+    @dataclasses.dataclass(frozen=True)
+    class Options:
+        rule: str = open_point(
+            "a",
+            group="x",
+            point="p",
+            wording="rule {}",
+            values=("a", "b", "c"),
+            evidence="[choice]",
+            section="2",
+            closed=True,
+        )
+        width: int = open_point(
+            1, group="x", point="w", wording="w {}", values=(1, 2), evidence="[choice]", section="2"
+        )
+
+        def __post_init__(self) -> None:
+            check_closed(self)
+
+    assert [code(Options(rule=r), "rule") for r in "abc"] == [0, 1, 2]
+    with pytest.raises(ValueError, match="rule must be one of a, b, c, got 'd'"):
+        Options(rule="d")
+    assert Options(width=7).width == 7  # an open (not closed) point takes other values
+    with pytest.raises(ValueError, match="width is not a closed open point"):
+        code(Options(), "width")
+    with pytest.raises(ValueError, match="Options has no open point 'nope'"):
+        code(Options(), "nope")
+
+
+def test_the_loops_codes_are_the_declared_order():
+    from coordlearn.env import config
+    from coordlearn.learners import cl_regions, idl, rules
+
+    d = DynamicsConfig
+    assert [code(d(collision_update=v), "collision_update") for v in config.COLLISION_UPDATES] == [
+        0,
+        1,
+        2,
+        3,
+    ]
+    assert (rules.UPDATE_TERMINAL, rules.UPDATE_START, rules.UPDATE_NEXT) == (0, 1, 2)
+    assert code(IDLOptions(qc_init="copy"), "qc_init") == idl.QC_COPY
+    assert code(IDLOptions(qc_init="zero"), "qc_init") == idl.QC_ZERO
+    assert code(CLOptions(centre_rule="mass"), "centre_rule") == cl_regions.RULE_MASS
+    assert code(CLOptions(centre_rule="share_max"), "centre_rule") == cl_regions.RULE_SHARE_MAX

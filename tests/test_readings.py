@@ -9,7 +9,7 @@ import ast
 import pandas as pd
 import pytest
 
-from coordlearn.env.dynamics import DynamicsConfig
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.experiment.identify import (
     best_dynamics,
     candidate_of,

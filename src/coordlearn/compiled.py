@@ -13,7 +13,7 @@ which a loop without reference counting could not do), and both are cached on di
 (:func:`coordlearn._configure_numba_cache` keys the cache on the package's sources).
 ``_nrt`` is a private Numba option (numba is pinned); its type stubs do not list it.
 Numba freezes module-level constants into its cache, so every parameter reaches a compiled
-function as an argument (:class:`coordlearn.env.dynamics.Kernel`).
+function as an argument (:class:`coordlearn.env.config.Kernel`).
 """
 
 from __future__ import annotations

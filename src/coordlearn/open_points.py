@@ -2,7 +2,7 @@
 
 The paper is silent on several rules (how long an episode may last, whether swapping cells is
 a collision, what Q starts at, ...).  Each such rule is a field of a frozen dataclass
-(:class:`~coordlearn.env.dynamics.DynamicsConfig` for the environment, the baselines and the
+(:class:`~coordlearn.env.config.DynamicsConfig` for the environment, the baselines and the
 metric; :class:`~coordlearn.learners.idl.IDLOptions` and
 :class:`~coordlearn.learners.cl.CLOptions` for the two methods) declared with
 :func:`open_point`, which stores in the field's metadata everything the rest of the
@@ -45,6 +45,9 @@ class OpenPoint:
             ending in ``*`` stands for the best-scoring candidate with that prefix.
         invented: the rule is not in the paper's text at all (for example a learning-only
             move cost); the book labels such rules as invented.
+        closed: ``values`` are the only values there are (a choice between named rules,
+            such as ``collision_update``): :func:`check_closed` refuses any other, and
+            :func:`code` gives the compiled loops each value's index among them.
     """
 
     name: str
@@ -57,6 +60,7 @@ class OpenPoint:
     section: str
     study: tuple[str, ...]
     invented: bool
+    closed: bool
 
     def describe(self, value: Any) -> str:
         """The departure "this reading sets the point to ``value``" in words; a rule the
@@ -77,6 +81,7 @@ def open_point(
     labels: Mapping[Any, str] | None = None,
     study: tuple[str, ...] = (),
     invented: bool = False,
+    closed: bool = False,
 ) -> Any:
     """A dataclass field that is an open point (see :class:`OpenPoint` for the arguments).
 
@@ -98,6 +103,7 @@ def open_point(
             section=section,
             study=tuple(study),
             invented=invented,
+            closed=closed,
         )
     }
     return dataclasses.field(default=default, metadata=meta)
@@ -110,6 +116,27 @@ def open_points(config: Any) -> Iterator[tuple[OpenPoint, Any]]:
         if meta is not None:
             value = getattr(config, f.name) if not isinstance(config, type) else f.default
             yield OpenPoint(name=f.name, **meta), value
+
+
+def check_closed(config: Any) -> None:
+    """Raise ValueError naming the first open point of ``config`` declared ``closed`` whose
+    value is not one of its values (the dataclasses call it from ``__post_init__``)."""
+    for op, value in open_points(config):
+        if op.closed and value not in op.values:
+            allowed = ", ".join(str(v) for v in op.values)
+            raise ValueError(f"{op.name} must be one of {allowed}, got {value!r}")
+
+
+def code(config: Any, name: str) -> int:
+    """The integer the compiled loops receive for the closed open point ``name`` of
+    ``config``: the index of its value among the declared values (the one place where a
+    named rule becomes a number; the loops compare it with constants made the same way)."""
+    for op, value in open_points(config):
+        if op.name == name:
+            if not op.closed:
+                raise ValueError(f"{name} is not a closed open point: it has no code")
+            return op.values.index(value)
+    raise ValueError(f"{type(config).__name__} has no open point {name!r}")
 
 
 def coerce(config_type: type, name: str, value: Any) -> Any:

@@ -17,7 +17,7 @@ Agents and spaces
     the observation is ``MultiDiscrete([N, N + 1])``, ``[own cell, other's cell]``, where the
     value N means "not seen" (too far, or arrived and gone).
 
-Rewards and episode ends (the chosen reading's :class:`~coordlearn.env.dynamics.DynamicsConfig`)
+Rewards and episode ends (the chosen reading's :class:`~coordlearn.env.config.DynamicsConfig`)
     The rewards are the environment's (Section V-A, Table I): +20 for entering the own goal,
     -1 for a wall bump, -10 to both robots at a collision, 0 otherwise; the learning-only
     ``move_cost`` is never included.  A robot that reaches its goal is *terminated* and
@@ -35,8 +35,10 @@ One implementation of the rules
     step by step on random action sequences).
 
 Seeding and rendering follow Gymnasium: ``reset(seed=...)`` (re)creates ``self.np_random``
-(a :class:`numpy.random.Generator` from ``gymnasium.utils.seeding.np_random``; the dynamics
-are deterministic and draw nothing from it, but wrappers and users may); ``render_mode`` is
+(a :class:`numpy.random.Generator` from ``gymnasium.utils.seeding.np_random``). Under the
+paper's deterministic moves the dynamics draw nothing from it; with ``action_noise`` above 0
+(failing moves, an invented rule) each reset draws one seed from it for the kernel's own
+stream, so ``reset(seed=...)`` fixes the failures too; ``render_mode`` is
 ``"ansi"`` (the map as text, :meth:`~coordlearn.env.domains.Domain.render`) or
 ``"rgb_array"`` (a small ``uint8`` image).
 """
@@ -53,14 +55,9 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from coordlearn.compiled import helper
 from coordlearn.env import rng
+from coordlearn.env.config import DynamicsConfig, kernel_args, ordered_moves
 from coordlearn.env.domains import DOMAIN_NAMES, Domain
-from coordlearn.env.dynamics import (
-    DynamicsConfig,
-    advance_pair,
-    kernel_args,
-    ordered_moves,
-    step_pair,
-)
+from coordlearn.env.dynamics import advance_pair, step_pair
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.params import Parameters
 

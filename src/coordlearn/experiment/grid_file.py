@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.design import latin_hypercube
 from coordlearn.experiment.readings import (
     LITERAL,

@@ -42,8 +42,8 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import DOMAIN_NAMES
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.protocol import RunSummary, make_tasks, run_tasks
 from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row

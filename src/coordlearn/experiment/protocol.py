@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from coordlearn.env.config import STEP_METRICS
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
-from coordlearn.env.dynamics import STEP_METRICS
 from coordlearn.experiment.metrics import learning_curve, run_metrics, summarise_frame
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.learners import get_spec
@@ -314,7 +314,7 @@ def run_experiment(
         runs, episodes: the protocol's size (Table I: 25 and 10,000); they override
             ``params``.
         seed: the master seed; run r's seed is the r-th child of ``SeedSequence(seed)``.
-        reading: ``literal`` or ``identified`` (:mod:`coordlearn.readings`).
+        reading: ``literal`` or ``identified`` (:mod:`coordlearn.experiment.readings`).
         jobs: worker processes; the numbers do not depend on it.
         samples: episodes of the last N_avg whose trajectories are kept per run.
         curve_bin: episodes per point of the stored learning curves.

@@ -31,8 +31,8 @@ from typing import Any
 
 import pandas as pd
 
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain, load_domain
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.learners import Approach, get_spec, specs
 from coordlearn.open_points import GROUPS, OpenPoint, coerce, open_points
 
@@ -61,7 +61,7 @@ class Reading:
     Attributes:
         name: ``literal`` or ``identified`` (or a candidate's name in a study).
         dynamics: the environment, the shared learning rules and the metric
-            (:class:`~coordlearn.env.dynamics.DynamicsConfig`; its fields carry their groups).
+            (:class:`~coordlearn.env.config.DynamicsConfig`; its fields carry their groups).
         robot_cells: per domain, other (row, col) start cells for robots 1 and 2 than the map
             file's (only for maps whose robot cells are a reconstruction).
         learner_options: per option group of a registered approach (``idl``, ``cl``), the

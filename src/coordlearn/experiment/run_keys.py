@@ -22,8 +22,8 @@ import numpy as np
 import pandas as pd
 
 import coordlearn
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.experiment.readings import LITERAL, Reading
 from coordlearn.experiment.reporting import write_csv_atomic
 from coordlearn.learners import get_spec
@@ -55,23 +55,68 @@ def _departures(values: dict[str, Any], literal: dict[str, Any]) -> dict[str, An
     return {k: v for k, v in values.items() if k not in literal or v != literal[k]}
 
 
-#: The modules whose code determines a run's numbers (the rest only moves or shows them).
-NUMBER_MODULES = (
-    "env",
-    "learners",
-    "experiment/protocol.py",
-    "experiment/metrics.py",
-    "experiment/readings.py",
-    "params.py",
-    "compiled.py",
-)
+#: Where the code that determines a run's numbers starts: :func:`protocol.execute` computes
+#: every run of ``run``, ``reproduce`` and every sweep cell.  The rest of that code is what it
+#: imports (:func:`number_modules`); everything else only moves or shows the numbers.
+NUMBER_ROOT = "coordlearn.experiment.protocol"
+
+
+def _module_file(root: Path, module: str) -> Path | None:
+    """The source file of ``module`` (a package's ``__init__.py``), None if none exists."""
+    path = root.joinpath(*module.split(".")[1:])
+    for candidate in (path / "__init__.py", path.with_suffix(".py")):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _imported(root: Path, path: Path, module: str) -> set[str]:
+    """The package's modules that the file of ``module`` imports: its ``import`` and
+    ``from ... import`` statements (a name that is itself a module counts as one) and the
+    packages above it, which Python runs first; a package that imports every module of its
+    folder through ``pkgutil.iter_modules(__path__)`` (as :mod:`coordlearn.learners` does
+    to register its approaches) imports each of them."""
+    text = path.read_text(encoding="utf-8")
+    parts = module.split(".")
+    found = {".".join(parts[:i]) for i in range(2, len(parts))}
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module.split(".")[0] == "coordlearn":
+                found.add(node.module)
+                found |= {f"{node.module}.{a.name}" for a in node.names}
+        elif isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.split(".")[0] == "coordlearn"}
+    if path.name == "__init__.py" and "pkgutil.iter_modules(__path__)" in text:
+        found |= {f"{module}.{p.stem}" for p in path.parent.glob("*.py") if p.stem != "__init__"}
+    return {m for m in found if m != "coordlearn" and _module_file(root, m) is not None}
+
+
+@functools.cache
+def number_modules() -> tuple[str, ...]:
+    """The source files (relative to the package, sorted) whose code determines a run's
+    numbers: :data:`NUMBER_ROOT` and every module of the package it imports, transitively,
+    read from the import statements (no module is run).  A new module that a learner imports
+    joins the code version by itself; none is listed by hand."""
+    root = Path(coordlearn.__file__).resolve().parent
+    seen: set[str] = set()
+    todo = [NUMBER_ROOT]
+    while todo:
+        module = todo.pop()
+        if module in seen:
+            continue
+        seen.add(module)
+        path = _module_file(root, module)
+        if path is not None:
+            todo += sorted(_imported(root, path, module) - seen)
+    files = {_module_file(root, m) for m in seen}
+    return tuple(sorted(p.relative_to(root).as_posix() for p in files if p is not None))
 
 
 def code_version() -> str:
     """A hash (16 hex digits) of the code that determines a run's numbers, computed once per
     process; or the value of ``$COORDLEARN_SWEEP_CODE_VERSION`` (:data:`CODE_VERSION_ENV`).
 
-    It hashes the syntax trees of :data:`NUMBER_MODULES` without their docstrings, so that a
+    It hashes the syntax trees of :func:`number_modules` without their docstrings, so that a
     comment, a docstring or a reformatting keeps the stored runs, while any change to the
     code itself makes them stale.
     """
@@ -81,10 +126,7 @@ def code_version() -> str:
 @functools.cache
 def _source_digest() -> str:
     root = Path(coordlearn.__file__).resolve().parent
-    files: list[Path] = []
-    for name in NUMBER_MODULES:
-        path = root / name
-        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    files = [root / name for name in number_modules()]
     digest = hashlib.sha256()
     for path in files:
         tree = ast.parse(path.read_text(encoding="utf-8"))
@@ -202,7 +244,8 @@ def _digest(blob: dict[str, Any]) -> str:
 __all__ = [
     "CODE_VERSION_ENV",
     "CODE_VERSION_FILE",
-    "NUMBER_MODULES",
+    "NUMBER_ROOT",
+    "number_modules",
     "SweepError",
     "code_version",
     "legacy_run_key",

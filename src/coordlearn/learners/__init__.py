@@ -25,7 +25,7 @@ from coordlearn.learners.registry import (
 )
 
 #: Modules of this folder that hold shared machinery rather than an approach.
-_NOT_APPROACHES = {"base", "registry", "traces"}
+_NOT_APPROACHES = {"base", "cl_regions", "registry", "rules", "traces"}
 
 for _module in pkgutil.iter_modules(__path__):
     if _module.name not in _NOT_APPROACHES and not _module.name.startswith("_"):

@@ -14,15 +14,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from coordlearn.env import rng
+from coordlearn.env.config import DynamicsConfig, Kernel, kernel_args, ordered_moves
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import (
-    DynamicsConfig,
-    EpisodeLog,
-    Kernel,
-    World,
-    kernel_args,
-    ordered_moves,
-)
+from coordlearn.env.dynamics import EpisodeLog, World
 from coordlearn.params import Parameters
 
 
@@ -31,7 +25,7 @@ class RunResult:
     """One run's output.
 
     Attributes:
-        log: the per-episode records (:class:`~coordlearn.dynamics.EpisodeLog`).
+        log: the per-episode records (:class:`~coordlearn.env.dynamics.EpisodeLog`).
         states, actions, q_values: the table sizes as Tables II and III count them
             (the reproduction notes, ``book/notes.md``, section 3), per robot.
         independent_degree: ``(2, N)``, each robot's final independent degree xi per cell

@@ -43,7 +43,7 @@ The reconstruction, one compiled loop (:func:`cl_loop`) with an off-line and an 
    independent and acts on Q_i.
 5. **Updates**, the four cases of sparse tabular Q-learning (Kok & Vlassis 2004), classifying
    the state a step starts from (coordinated as in 3, else independent) and the state it
-   bootstraps from (the cells :func:`~coordlearn.dynamics.bootstrap_cell` gives; coordinated
+   bootstraps from (the cells :func:`~coordlearn.learners.rules.bootstrap_cell` gives; coordinated
    when both are non-terminal and pass the test of 3):
 
    * independent -> independent: Q_i(s_i, a_i) <- r_i + gamma max Q_i(s_i', .) (exactly IL);
@@ -75,24 +75,10 @@ need it); the counts below follow the tables, which do not count it.
 c = |C|: States = N - c + c^2 / 2 (c local states replaced by c^2 joint states counted half per
 robot), Q values = 4 (N - c) + (created joint entries) / 2, Actions = Q values / States.
 
-**The centre statistic** (:attr:`CLOptions.centre_rule`; measured on the off-line collision
-counts of 25 seeds under the ``identified`` reading).  The notes' first reading, "the fewest
-cells that together hold at least delta of the collisions" (``mass``), and the shares
-"at least 1 - delta of the total" (``share_total``) or "of the maximum" (``share_max``) all
-take the cells in front of and behind the doorway as centres too: on HG about 75% of the IL
-collisions fall on the doorway (2, 2) but 9% to 13% each on its two neighbours (a robot
-leaving the doorway meets the other entering it), so these rules give c = 9 / 17 or more
-instead of the tables' 3 / 9 in all 25 seeds.  Covering delta of the collisions with the
-fewest R/2-regions (``cover``) gives 3 / 9 in 15 of 25 seeds (the last 5% are exploration
-collisions scattered over the map).  The default, ``peak``, takes as centres the cells whose
-collision count is at least delta of the most-hit cell's (the mode of the collision
-distribution and whatever is within 5% of it): it gives exactly 3 / 9 on HG in 25 of 25
-seeds.  On TR no rule gives the tables' 6 / 16, which needs two opposite doorways as
-centres: in a run the IL robots settle on one route pair and their collisions cluster at one
-junction of it (mostly (2, 2) or (2, 4), c = 5 / 10 in 23 of 25 seeds), never at two
-symmetric doorways.  Under the ``literal``
-reading the IL robots of the off-line phase rarely meet (15 to 35 collisions in 1,000
-episodes), and the peak is found from a handful of counts.
+**The centre statistic** (:attr:`CLOptions.centre_rule`, :mod:`.cl_regions`): the default,
+``peak``, takes as centres the cells whose collision count is at least delta of the most-hit
+cell's; the measurements behind that choice (each rule's region sizes against the tables' on
+HG and TR, 25 seeds) are in the reproduction notes, ``book/notes.md``, section 4.
 """
 
 from __future__ import annotations
@@ -105,27 +91,21 @@ import numpy as np
 
 from coordlearn.compiled import helper, loop
 from coordlearn.env import rng
-from coordlearn.env.dynamics import (
+from coordlearn.env.dynamics import StepArrays, advance, env_step, record_step, start_episode
+from coordlearn.learners.base import Approach, Context, RunResult
+from coordlearn.learners.cl_regions import CENTRE_RULES, find_centres, mark_region
+from coordlearn.learners.registry import register
+from coordlearn.learners.rules import (
     NO_UPDATE,
-    StepArrays,
-    advance,
     bootstrap_cell,
-    env_step,
     epsilon_greedy,
     greedy,
     joint_bootstrap,
-    record_step,
     row_max,
-    start_episode,
     td_target,
 )
-from coordlearn.learners.base import Approach, Context, RunResult
-from coordlearn.learners.registry import register
-from coordlearn.open_points import open_point
-from coordlearn.params import check_choices
+from coordlearn.open_points import check_closed, code, open_point
 
-#: How the centres are read off the off-line collision counts (threshold delta).
-CENTRE_RULES = ("peak", "cover", "mass", "share_total", "share_max")
 JOINT_EXPLORATIONS = ("per_robot", "joint")
 SEEN_OUTSIDE = ("independent", "optimistic")
 
@@ -163,6 +143,7 @@ class CLOptions:
         point="CL's centres of coordinated states",
         wording="CL's centres follow the {} rule",
         values=CENTRE_RULES,
+        closed=True,
         evidence="[tables] gives HG's c = 3 / 9 in 25 of 25 seeds (cl module)",
     )
     scan_check: bool = open_point(
@@ -182,6 +163,7 @@ class CLOptions:
         point="CL robot that sees its partner outside C",
         wording="a CL robot that sees its partner outside C acts {}",
         values=SEEN_OUTSIDE,
+        closed=True,
         labels={"independent": "on Q_i", "optimistic": "on the optimistic estimate"},
         evidence="[paper] the estimate is 'of the unobserved agents'",
     )
@@ -201,19 +183,13 @@ class CLOptions:
         point="CL's joint exploration",
         wording="CL explores {} in coordinated states",
         values=JOINT_EXPLORATIONS,
+        closed=True,
         labels={"per_robot": "per robot", "joint": "on the joint action"},
         evidence="[choice] as JSAL's per-robot exploration",
     )
 
     def __post_init__(self) -> None:
-        check_choices(
-            self,
-            {
-                "centre_rule": CENTRE_RULES,
-                "seen_outside": SEEN_OUTSIDE,
-                "joint_exploration": JOINT_EXPLORATIONS,
-            },
-        )
+        check_closed(self)
 
     def replace(self, **changes: Any) -> CLOptions:
         return replace(self, **changes)
@@ -251,7 +227,7 @@ class CLSetup(NamedTuple):
     n_off: int  # N_off, the off-line episodes
     delta: float  # the threshold of the centre statistic
     radius: int  # R, the scanning distance
-    rule: int  # the index of CLOptions.centre_rule in CENTRE_RULES
+    rule: int  # code(CLOptions.centre_rule): its index in CENTRE_RULES
     scan_check: bool  # CLOptions.scan_check
     seen_outside_optimistic: bool  # CLOptions.seen_outside == "optimistic"
     optimistic_bootstrap: bool  # CLOptions.optimistic_bootstrap
@@ -274,103 +250,6 @@ class CLScratch(NamedTuple):
 
 
 # --------------------------------------------------------------------------- compiled core
-
-
-@helper
-def region_mass(centres, counts, dist, radius):
-    """The collisions counted in the cells within radius / 2 of a centre."""
-    n = counts.shape[0]
-    acc = 0.0
-    for s in range(n):
-        for z in range(n):
-            if centres[z] and dist[s, z] >= 0 and 2 * dist[s, z] <= radius:
-                acc += counts[s]
-                break
-    return acc
-
-
-@helper
-def find_centres(counts, delta, rule, dist, radius, centres):
-    """Mark the centre cells in ``centres`` from the collision ``counts``; return how many.
-
-    ``rule`` indexes :data:`CENTRE_RULES` (see :class:`CLOptions`); ties go to the lower cell
-    index.  No collision gives no centre.
-    """
-    n = counts.shape[0]
-    total = 0.0
-    top = 0.0
-    for s in range(n):
-        centres[s] = False
-        total += counts[s]
-        if counts[s] > top:
-            top = counts[s]
-    if total <= 0.0:
-        return 0
-    tol = 1.0 - 1e-12
-    m = 0
-    if rule == 0 or rule == 3 or rule == 4:  # peak, share_total, share_max: one threshold
-        if rule == 0:
-            threshold = delta * top
-        elif rule == 3:
-            threshold = (1.0 - delta) * total
-        else:
-            threshold = (1.0 - delta) * top
-        for s in range(n):
-            if counts[s] > 0.0 and counts[s] >= threshold * tol:
-                centres[s] = True
-                m += 1
-        return m
-    if rule == 2:  # mass: the fewest cells holding delta of the collisions
-        acc = 0.0
-        for _ in range(n):
-            if acc >= delta * total * tol:
-                break
-            # the most collisions among the cells not yet taken, ties to the lower index (a
-            # selection rather than a sort: the loop that calls this cannot allocate)
-            best = -1
-            for s in range(n):
-                if not centres[s] and (best < 0 or counts[s] > counts[best]):
-                    best = s
-            centres[best] = True
-            acc += counts[best]
-            m += 1
-        return m
-    # cover: greedily add the centre whose region adds most, until the region holds delta
-    covered = 0.0
-    while covered < delta * total * tol:
-        best = -1
-        best_mass = covered
-        for z in range(n):
-            if centres[z]:
-                continue
-            centres[z] = True
-            v = region_mass(centres, counts, dist, radius)
-            centres[z] = False
-            if v > best_mass:
-                best_mass = v
-                best = z
-        if best < 0:
-            break
-        centres[best] = True
-        covered = best_mass
-        m += 1
-    return m
-
-
-@helper
-def mark_region(centres, dist, radius, region):
-    """C: every cell within radius / 2 grid steps of a centre; return |C|."""
-    n = centres.shape[0]
-    c = 0
-    for s in range(n):
-        region[s] = False
-        for z in range(n):
-            if centres[z] and dist[s, z] >= 0 and 2 * dist[s, z] <= radius:
-                region[s] = True
-                break
-        if region[s]:
-            c += 1
-    return c
 
 
 @helper
@@ -659,7 +538,7 @@ class CL(Approach):
             int(ctx.params.offline_episodes),
             float(ctx.params.delta),
             self.scanning_distance(ctx.params),
-            CENTRE_RULES.index(opts.centre_rule),
+            code(opts, "centre_rule"),
             bool(opts.scan_check),
             opts.seen_outside == "optimistic",
             bool(opts.optimistic_bootstrap),

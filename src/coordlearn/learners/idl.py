@@ -22,27 +22,18 @@ import numpy as np
 from coordlearn.compiled import helper, loop
 from coordlearn.env import rng
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import (
-    NO_UPDATE,
-    StepArrays,
-    advance,
-    bootstrap_cell,
-    env_step,
-    epsilon_greedy,
-    record_step,
-    row_max,
-    start_episode,
-    td_target,
-)
+from coordlearn.env.dynamics import StepArrays, advance, env_step, record_step, start_episode
 from coordlearn.learners.base import Approach, Context, RunResult
 from coordlearn.learners.registry import register
-from coordlearn.open_points import open_point
-from coordlearn.params import check_choices
+from coordlearn.learners.rules import NO_UPDATE, bootstrap_cell, epsilon_greedy, row_max, td_target
+from coordlearn.open_points import check_closed, code, open_point
 
 DECAYS = ("gamma_pow_lambda", "gamma_times_lambda")
 NORMALISES = ("collision", "episode")
 VISION_METRICS = ("euclidean", "manhattan", "chebyshev", "path", "squared", "neighbours")
 QC_INITS = ("initial", "copy", "zero")
+#: The codes of ``IDLSetup.qc_init`` in the loop (indices among QC_INITS, :func:`code`).
+QC_COPY, QC_ZERO = (QC_INITS.index(rule) for rule in ("copy", "zero"))
 TRAJECTORY_RESETS = ("episode", "never")
 CONFLICT_CELLS = ("current", "next")
 
@@ -78,6 +69,7 @@ class IDLOptions:
         point="trace decay of eq. (12)",
         wording="IDL's traces decay by {}",
         values=DECAYS,
+        closed=True,
         labels={"gamma_pow_lambda": "gamma ** lambda", "gamma_times_lambda": "gamma * lambda"},
         evidence="[paper] printed gamma^lambda = 0.960; gamma lambda = 0.76 is the option",
     )
@@ -88,6 +80,7 @@ class IDLOptions:
         point="normalising psi",
         wording="IDL normalises psi {}",
         values=NORMALISES,
+        closed=True,
         labels={"collision": "at every collision", "episode": "at the end of each episode"},
         evidence="[paper] Algorithm 3 at every collision; the text says after each episode",
     )
@@ -98,6 +91,7 @@ class IDLOptions:
         point="'agent j is in vision' metric",
         wording="IDL's robots see each other within R by the {} distance",
         values=VISION_METRICS,
+        closed=True,
         evidence="[choice] the diffusion uses Euclidean distance",
     )
     qc_init: str = open_point(
@@ -107,6 +101,7 @@ class IDLOptions:
         point="a new Q_c row starts at",
         wording="a new Q_c row starts {}",
         values=QC_INITS,
+        closed=True,
         labels={
             "initial": "at the initial Q value",
             "copy": "as a copy of Q_i(s_i)",
@@ -121,6 +116,7 @@ class IDLOptions:
         point="trajectory_list",
         wording="IDL's trajectory_list is emptied {}",
         values=TRAJECTORY_RESETS,
+        closed=True,
         labels={"episode": "at every episode start", "never": "never (once, at the start)"},
         evidence="[choice] 'the state trajectory that causes an event'",
     )
@@ -131,22 +127,13 @@ class IDLOptions:
         point="conflicting state of the diffusion",
         wording="IDL's diffusion centres on {}",
         values=CONFLICT_CELLS,
+        closed=True,
         labels={"current": "the cell acted from", "next": "the cell moved into"},
         evidence="[choice] s_i(t), the cell acted from",
     )
 
     def __post_init__(self) -> None:
-        check_choices(
-            self,
-            {
-                "decay": DECAYS,
-                "normalise": NORMALISES,
-                "vision_metric": VISION_METRICS,
-                "qc_init": QC_INITS,
-                "trajectory_reset": TRAJECTORY_RESETS,
-                "conflict_cell": CONFLICT_CELLS,
-            },
-        )
+        check_closed(self)
 
     def replace(self, **changes: Any) -> IDLOptions:
         return replace(self, **changes)
@@ -181,7 +168,7 @@ class IDLSetup(NamedTuple):
     diffusion: np.ndarray  # (N, N) equation (11), :func:`diffusion_matrix`
     decay: float  # the trace decay of equation (12)
     normalise_episode: bool  # IDLOptions.normalise == "episode"
-    qc_init: int  # IDLOptions.qc_init: 0 the initial Q value, 1 a copy of Q_i(s_i), 2 zero
+    qc_init: int  # code(IDLOptions.qc_init): the initial Q value, QC_COPY of Q_i(s_i), QC_ZERO
     reset_trajectory: bool  # IDLOptions.trajectory_reset == "episode"
     conflict_next: bool  # IDLOptions.conflict_cell == "next"
 
@@ -300,10 +287,10 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
                     js[i] = s * n + pos[j]
                     if not present[i, js[i]]:  # lines 8-9
                         present[i, js[i]] = True
-                        if qc_init == 1:  # element by element: a row copy would allocate
+                        if qc_init == QC_COPY:  # element by element: a row copy would allocate
                             for a in range(4):
                                 qc[i, js[i], a] = q[i, s, a]
-                        elif qc_init == 2:
+                        elif qc_init == QC_ZERO:
                             qc[i, js[i]] = 0.0
                         else:
                             qc[i, js[i]] = k.initial_q
@@ -387,7 +374,7 @@ class IDL(Approach):
             diffusion_matrix(ctx.domain),
             float(decay),
             o.normalise == "episode",
-            QC_INITS.index(o.qc_init),
+            code(o, "qc_init"),
             o.trajectory_reset == "episode",
             o.conflict_cell == "next",
         )

@@ -9,20 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from coordlearn.compiled import loop
-from coordlearn.env.dynamics import (
-    NO_UPDATE,
-    advance_pair,
-    bootstrap,
-    epsilon_greedy,
-    record_pair,
-    record_start,
-    row_max,
-    step_pair,
-    td_target,
-)
+from coordlearn.env.dynamics import advance_pair, record_pair, record_start, step_pair
 from coordlearn.learners import traces
 from coordlearn.learners.base import Approach, Context, QTables, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.learners.rules import NO_UPDATE, bootstrap, epsilon_greedy, row_max, td_target
 
 
 @loop

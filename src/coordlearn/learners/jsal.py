@@ -10,20 +10,11 @@ import numpy as np
 
 from coordlearn.compiled import helper, loop
 from coordlearn.env import rng
-from coordlearn.env.dynamics import (
-    NO_UPDATE,
-    advance_pair,
-    greedy,
-    joint_bootstrap_pair,
-    record_pair,
-    record_start,
-    row_max,
-    step_pair,
-    td_target,
-)
+from coordlearn.env.dynamics import advance_pair, record_pair, record_start, step_pair
 from coordlearn.learners import traces
 from coordlearn.learners.base import Approach, Context, QTables, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.learners.rules import NO_UPDATE, greedy, joint_bootstrap_pair, row_max, td_target
 
 
 @helper

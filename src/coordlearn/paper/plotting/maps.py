@@ -150,7 +150,7 @@ def draw_domain(
             zorder=1,
         )
         mappable.set_array(np.ma.masked_invalid(vals))
-        mappable.cmap.set_bad("#eeeeee")
+        mappable.set_cmap(mappable.cmap.with_extremes(bad="#eeeeee"))  # NaN cells grey
         ax.add_collection(mappable)
         if heat.colorbar:
             fig: Any = ax.get_figure()
