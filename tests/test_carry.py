@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coordlearn.experiment import carry, run_keys
+from coordlearn.experiment import carry, manifest, run_keys
 from coordlearn.experiment.carry import CarryError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.reporting import write_csv_atomic
@@ -61,10 +61,11 @@ def as_older_layout(grid: Path, folder: Path, version: str) -> None:
             folder / name, index=False, float_format="%.6g"
         )
         (folder / f"{name}.gz").unlink()
-    summary = read_summary(folder)
+    summary = read_summary(folder, verified=False)  # (the runs.csv.gz it names are gone)
     summary.assign(run_key=summary["run_key"].replace(rename)).to_csv(
         folder / "summary.csv", index=False, float_format="%.6g"
     )
+    (folder / manifest.MANIFEST_FILE).unlink()  # (an older coordlearn wrote none)
 
 
 def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, monkeypatch):
@@ -72,8 +73,8 @@ def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, mo
     rows_before = (old / "runs.csv.gz").read_bytes()
     result = carry.carry(load_grid(grid), old, OLD, check=1)
     assert (result.carried, result.already, len(result.checked)) == (8, 0, 2)
-    # the keys do not hash the code: only the version file changes
-    assert [p.name for p in result.paths] == ["code_version.csv"]
+    # the keys do not hash the code: only the version file changes (and the manifest)
+    assert [p.name for p in result.paths] == ["code_version.csv", "MANIFEST.csv"]
     assert (old / "runs.csv.gz").read_bytes() == rows_before
     after = run_sweep(load_grid(grid), old, progress=False)
     assert after.ran == 0 and after.reused == 8  # nothing runs again
@@ -106,6 +107,7 @@ def test_cells_a_mended_bug_changes_are_dropped_and_run_again(stored, tmp_path, 
     runs = read_runs(old / "runs.csv.gz")
     runs.loc[runs["approach"] == "IL", "reward"] += 1.0  # the bug's numbers, now mended
     write_csv_atomic(runs, old / "runs.csv.gz")
+    manifest.seal(old)  # (as the old code would have stored them)
     # a carry that checks every cell refuses (the IL cells differ) ...
     with pytest.raises(CarryError, match="other numbers"):
         carry.carry(load_grid(grid), old, check=8)
@@ -146,6 +148,7 @@ def test_numbers_that_the_new_code_does_not_give_are_not_carried(stored):
     runs = read_runs(old / "runs.csv.gz")
     runs.loc[3, "reward"] += 0.5  # as if the code change had moved one run's numbers
     write_csv_atomic(runs, old / "runs.csv.gz")
+    manifest.seal(old)  # (as the old code would have stored them)
     before = {p.name: p.read_bytes() for p in old.iterdir()}
     with pytest.raises(CarryError, match="other numbers than the stored runs; .*nothing changed"):
         carry.carry(load_grid(grid), old, OLD, check=8)  # every cell is run again
@@ -172,7 +175,8 @@ def test_a_folder_of_another_grid_is_refused(stored, tmp_path):
 def test_bad_input_is_one_line_and_status_2(stored, tmp_path, capsys, args, problem):
     grid, old = stored
     if "DROP_VERSION" in args:
-        (old / "code_version.csv").unlink()
+        (old / "code_version.csv").unlink()  # an older coordlearn's folder ...
+        (old / manifest.MANIFEST_FILE).unlink()  # ... had no manifest either
         args = [a for a in args if a != "DROP_VERSION"]
     args = [str(tmp_path / "nowhere") if a == "NOWHERE" else a for a in args]
     out = ["--out", str(old)] if "--out" not in args else []

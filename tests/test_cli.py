@@ -53,6 +53,7 @@ def test_run_writes_the_five_files(tmp_path, capsys):
             "independent_degrees.csv",
             "trajectories.csv",
             "transitions.csv",
+            "MANIFEST.csv",
         ]
     )
     summary = pd.read_csv(out / "summary.csv")

@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment import design, executors, grid_file, run_keys, run_store, sweep
+from coordlearn.experiment import design, executors, grid_file, manifest, run_keys, run_store, sweep
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED, reading_from_row
@@ -520,8 +520,10 @@ def test_a_foreign_runs_file_is_refused(small_grid, tmp_path, compressed):
     with pytest.raises(SweepError, match="no code_version.csv beside it"):
         run_sweep(small_grid, tmp_path, progress=False)
     run_keys.write_code_version(tmp_path)
-    with pytest.raises(SweepError, match="not a sweep's runs file"):
+    with pytest.raises(SweepError, match="no MANIFEST.csv proves what it holds"):
         run_sweep(small_grid, tmp_path, progress=False)
+    with pytest.raises(SweepError, match="not a sweep's runs file"):  # nor can it be certified
+        manifest.seal(tmp_path)
 
 
 def test_a_folder_of_other_code_or_of_the_older_layout_is_refused(small_grid, tmp_path):
@@ -645,7 +647,8 @@ def test_idl_and_cl_keep_their_independent_degrees(tmp_path):
     before = {
         name: (out / name).read_bytes() for name in ("runs.csv.gz", "summary.csv", "degrees.csv.gz")
     }
-    (out / "degrees.csv.gz").unlink()  # as a store written before degrees were kept
+    (out / "degrees.csv.gz").unlink()  # as a store written before degrees were kept ...
+    manifest.seal(out)  # ... and certified so
     again = run_sweep(grid, out, progress=False)
     assert again.executed == first.executed * 2 // 3  # IDL's and CL's cells, not IL's
     for name, data in before.items():

@@ -13,12 +13,15 @@ from pathlib import Path
 
 import pytest
 
+from coordlearn.experiment import manifest
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.run_keys import code_version, run_key, stored_code_version
 from coordlearn.experiment.run_store import LEGACY_FILES, RUNS_FILE, read_runs, read_summary
 
 SWEEPS = Path(__file__).resolve().parents[1] / "data" / "sweep"
 GRIDS = sorted(p for p in SWEEPS.glob("*.toml") if (SWEEPS / p.stem / RUNS_FILE).exists())
+RESULTS = Path(__file__).resolve().parents[1] / "data" / "results"
+FOLDERS = sorted([SWEEPS / p.stem for p in GRIDS] + [p for p in RESULTS.iterdir() if p.is_dir()])
 
 
 def test_the_committed_sweeps_are_found():
@@ -57,3 +60,17 @@ def test_a_committed_sweep_holds_only_current_runs(grid_file):
         assert keys <= stored, f"{len(keys - stored)} cells of {grid_file.name} missing"
         # and its summary names exactly these cells
         assert set(read_summary(folder)["run_key"]) == keys
+
+
+@pytest.mark.parametrize("folder", FOLDERS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_a_committed_folder_matches_its_manifest(folder):
+    """Every committed result folder carries a manifest (written by ``python -m
+    coordlearn.experiment.manifest seal`` after its rows passed the store's checks) that
+    names every data file it holds, with the file's SHA-256 and rows."""
+    assert manifest.verify(folder), f"{folder} has no data files"
+    listed = manifest.read_manifest(folder) or {}
+    present = {p.name for p in folder.iterdir() if p.name in manifest.DATA_FILES}
+    assert set(listed) == present
+    for name, (_, rows) in listed.items():
+        data = (folder / name).read_bytes()
+        assert manifest.count_rows(name, data) == rows, name

@@ -25,6 +25,11 @@ the code version too) is converted on the way: after the same checks its rows ar
 column follows, and the plain files are removed (each file atomically; a second call
 finishes an interrupted one).
 
+The folder is checked first: every file against its manifest (a folder of an older
+coordlearn has none: its rows are still checked as they are read), so that damaged runs are
+refused, never carried; and every change is written in one atomic step with the new
+manifest (:func:`~coordlearn.experiment.manifest.commit`).
+
 After it, ``coordlearn sweep GRID --out DIR`` finds every carried cell stored, runs only what
 is new and writes ``readings.csv`` and ``summary.csv`` as usual.
 
@@ -52,10 +57,11 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.experiment.grid_file import Grid, load_grid
+from coordlearn.experiment.manifest import MANIFEST_FILE, clean_swaps, commit, verify
 from coordlearn.experiment.output import OutputError, writer_lock
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
 from coordlearn.experiment.readings import LITERAL, resolve
-from coordlearn.experiment.reporting import csv_text, write_csv_atomic
+from coordlearn.experiment.reporting import csv_bytes, csv_text, write_csv_atomic
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
     SweepError,
@@ -63,13 +69,13 @@ from coordlearn.experiment.run_keys import (
     legacy_run_key,
     run_key,
     stored_code_version,
-    write_code_version,
 )
 from coordlearn.experiment.run_store import (
     DEGREE_COLUMNS,
     DEGREES_FILE,
     LEGACY_FILES,
     RUNS_FILE,
+    code_version_bytes,
     degree_rows,
     has_degrees,
     read_degrees,
@@ -196,6 +202,12 @@ def carry(
     degrees_path = folder / (LEGACY_FILES[1] if legacy else DEGREES_FILE)
     if not runs_path.is_file():
         raise CarryError(f"{folder}: no {RUNS_FILE} (or {LEGACY_FILES[0]}) to carry")
+    if (folder / MANIFEST_FILE).exists():  # (an older coordlearn's folder has none)
+        verify(
+            folder,
+            f"python -m coordlearn.experiment.manifest repair {folder}, then coordlearn sweep "
+            f"{grid.path} --out {folder} (the cells that went with it run again)",
+        )
     if old is None:
         old = stored_code_version(folder)
         if old is None:
@@ -227,36 +239,35 @@ def carry(
             degrees = degrees[~degrees["run_key"].isin(dropped)].reset_index(drop=True)
         stored = [k for k in stored if k not in dropped]
     checked = [] if old == now else _check(grid, runs, degrees, mapping, check)
-    paths: list[Path] = []
-    if dropped and not legacy:  # the store without the dropped cells (their runs go again)
-        if degrees is not None:
-            write_csv_atomic(degrees, degrees_path)
-            paths.append(degrees_path)
-        write_csv_atomic(runs, runs_path)
-        paths.append(runs_path)
-    if legacy:  # the rows under today's keys, compressed; then the plain files go
-        rename = {k: mapping[k][0] for k in stored}
-        if degrees is not None:
-            write_csv_atomic(
-                degrees.assign(run_key=degrees["run_key"].replace(rename)), folder / DEGREES_FILE
+    # every change in one atomic step, with the new manifest
+    changes: dict[str, bytes | None] = {}
+    if dropped or legacy:  # the store without the dropped cells (their runs go again) ...
+        rename = {k: mapping[k][0] for k in stored} if legacy else {}
+        if degrees is not None:  # ... under today's keys, compressed, for the older layout
+            changes[DEGREES_FILE] = csv_bytes(
+                degrees.assign(run_key=degrees["run_key"].replace(rename)), DEGREES_FILE
             )
-            paths.append(folder / DEGREES_FILE)
-        write_csv_atomic(runs.assign(run_key=runs["run_key"].replace(rename)), folder / RUNS_FILE)
-        paths.append(folder / RUNS_FILE)
+        changes[RUNS_FILE] = csv_bytes(
+            runs.assign(run_key=runs["run_key"].replace(rename)), RUNS_FILE
+        )
+    if legacy:
         if (folder / "summary.csv").exists():
-            summary = read_summary(folder)
+            summary = read_summary(folder, verified=False)
             if "run_key" in summary.columns:
                 summary["run_key"] = summary["run_key"].replace(rename)
-                write_csv_atomic(summary, folder / "summary.csv")
-                paths.append(folder / "summary.csv")
-        # the plain files go before the version changes: a call interrupted in between finds
-        # the new layout under the old version, and carries it as usual
-        for name in LEGACY_FILES:
-            (folder / name).unlink(missing_ok=True)
-    if dropped:
-        (folder / "summary.csv").unlink(missing_ok=True)  # the sweep writes it again
-    write_code_version(folder, now)  # the version of every stored run now
-    paths.append(folder / CODE_VERSION_FILE)
+                changes["summary.csv"] = csv_bytes(summary, "summary.csv")
+        for name in LEGACY_FILES:  # then the plain files go
+            if (folder / name).exists():
+                changes[name] = None
+    if dropped and (folder / "summary.csv").exists():
+        changes["summary.csv"] = None  # the sweep writes it again
+    changes[CODE_VERSION_FILE] = code_version_bytes(now)  # the version of every stored run now
+    try:
+        commit(folder, changes)
+    except OutputError as exc:
+        raise CarryError(str(exc)) from None
+    paths = [folder / name for name, data in changes.items() if data is not None]
+    paths.append(folder / MANIFEST_FILE)
     return CarryResult(old, len(stored), 0, tuple(checked), tuple(paths), legacy, len(dropped))
 
 
@@ -336,9 +347,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         rerun = [Rerun.parse(text) for text in args.rerun]
         grid = load_grid(args.grid)
         with writer_lock(Path(args.out)):
+            clean_swaps(Path(args.out))
             result = carry(grid, args.out, args.old, args.check, rerun)
     except (CarryError, SweepError, OutputError) as exc:
-        print(f"coordlearn: {exc}", file=sys.stderr)
+        print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(

@@ -15,6 +15,8 @@ import functools
 import itertools
 import json
 import math
+import os
+import stat
 import tomllib
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -56,6 +58,16 @@ GRID_KEYS = (
     "reuse",
 )
 MODES = ("grid", "sample", "oat", "list")
+
+#: Limits checked before any work: a grid file is a small text file (the largest committed
+#: one, a list of 150 readings, is 64 KB), and a sweep's readings and cells are bounded so
+#: that building them cannot exhaust the memory or take hours (the largest committed screen
+#: has 2,700 readings).  A larger study is several sweeps.
+MAX_GRID_BYTES = 1024 * 1024
+MAX_READINGS = 100_000
+MAX_SAMPLE_SIZE = 10_000
+MAX_CELLS = 500_000
+MAX_RUNS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -148,6 +160,16 @@ class Grid:
             return len(self.listed)
         return math.prod(len(f.values) for f in self.factors)
 
+    @property
+    def reading_count(self) -> int:
+        """How many readings the grid makes (at most, for ``oat``: the base's own values
+        add none), from the factors alone, before any reading is built."""
+        if self.mode == "sample":
+            return self.size or 0
+        if self.mode == "oat":
+            return 1 + sum(len(f.values) for f in self.factors)
+        return self.combinations
+
     def readings(self) -> list[Reading]:
         """The readings of the sweep: every combination of the factors (``grid``, the last
         factor varying fastest) or the Latin hypercube sample (``sample``)."""
@@ -239,7 +261,7 @@ def load_grid(path: str | Path) -> Grid:
     """
     p = Path(path)
     try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+        raw = tomllib.loads(_grid_bytes(p).decode("utf-8"))
     except FileNotFoundError:
         raise SweepError(f"{p}: no such grid file") from None
     except OSError as exc:
@@ -249,6 +271,44 @@ def load_grid(path: str | Path) -> Grid:
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{p}: not valid TOML: {exc}") from None
     return _GridReader(p, raw).grid()
+
+
+def _grid_bytes(p: Path) -> bytes:
+    """The bytes of grid file ``p``: a regular file of at most :data:`MAX_GRID_BYTES`,
+    refused before it is read otherwise (a FIFO is not waited for, ``/dev/zero`` not read
+    without end)."""
+
+    def check(info: os.stat_result) -> None:
+        if not stat.S_ISREG(info.st_mode):
+            kind = next(
+                (
+                    word
+                    for test, word in (
+                        (stat.S_ISDIR, "a directory"),
+                        (stat.S_ISFIFO, "a FIFO"),
+                        (stat.S_ISCHR, "a character device"),
+                        (stat.S_ISBLK, "a block device"),
+                        (stat.S_ISSOCK, "a socket"),
+                    )
+                    if test(info.st_mode)
+                ),
+                "a special file",
+            )
+            raise SweepError(f"{p}: not a regular file ({kind}); a grid file is a TOML text file")
+        if info.st_size > MAX_GRID_BYTES:
+            raise SweepError(
+                f"{p}: the file is {info.st_size} bytes, above the limit of {MAX_GRID_BYTES} "
+                "bytes for a grid file (MAX_GRID_BYTES)"
+            )
+
+    check(os.stat(p))  # a FIFO is refused here, before open() could wait for a writer
+    fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)  # (should it become one in between)
+    with os.fdopen(fd, "rb") as fh:
+        check(os.fstat(fh.fileno()))  # what was opened, not what was looked at
+        data = fh.read(MAX_GRID_BYTES + 1)
+    if len(data) > MAX_GRID_BYTES:
+        raise SweepError(f"{p}: more than {MAX_GRID_BYTES} bytes, the limit for a grid file")
+    return data
 
 
 class _GridReader:
@@ -284,6 +344,12 @@ class _GridReader:
                 if key not in self.raw:
                     raise self.fail(key, 'missing (mode = "sample" needs size and sample_seed)')
             size = self.integer("size", 1, "at least 1")
+            if size > MAX_SAMPLE_SIZE:
+                raise self.fail(
+                    "size",
+                    f"{size} is above the limit of {MAX_SAMPLE_SIZE} readings for a "
+                    "sample (MAX_SAMPLE_SIZE); split the study into several sweeps",
+                )
             sample_seed = self.integer("sample_seed", 0, "a whole number >= 0")
         else:
             for key in ("size", "sample_seed"):
@@ -327,8 +393,34 @@ class _GridReader:
                 f"{size} is more than the {grid.combinations} readings the factors make; "
                 'use mode = "grid"',
             )
+        self.limits(grid)
         grid.readings()  # combinations that the fields reject together fail here, not later
         return grid
+
+    def limits(self, grid: Grid) -> None:
+        """The sweep's size, from its factors alone, before any reading is built."""
+        count = grid.reading_count
+        key = {"list": "readings", "sample": "size"}.get(grid.mode, "factors")
+        if count > MAX_READINGS:
+            raise self.fail(
+                key,
+                f"{count} readings, above the limit of {MAX_READINGS} (MAX_READINGS); "
+                'draw a sample (mode = "sample") or split the grid',
+            )
+        cells = count * len(grid.domains) * len(grid.approaches)
+        if cells > MAX_CELLS:
+            raise self.fail(
+                key,
+                f"{count} readings x {len(grid.domains)} domain(s) x "
+                f"{len(grid.approaches)} approach(es) = {cells} cells, above the limit of "
+                f"{MAX_CELLS} (MAX_CELLS); split the grid",
+            )
+        if cells * grid.runs > MAX_RUNS:
+            raise self.fail(
+                "runs",
+                f"{cells} cells x {grid.runs} runs = {cells * grid.runs} runs, above "
+                f"the limit of {MAX_RUNS} for a sweep (MAX_RUNS); split the grid",
+            )
 
     def names(self, key: str, check: Any) -> tuple[str, ...]:
         value = self.raw[key]
@@ -717,4 +809,17 @@ def toml_value(value: Any) -> str:
     raise TypeError(f"no TOML form for {value!r}")
 
 
-__all__ = ["GRID_KEYS", "MODES", "Factor", "Grid", "list_grid_text", "load_grid", "toml_value"]
+__all__ = [
+    "GRID_KEYS",
+    "MAX_CELLS",
+    "MAX_GRID_BYTES",
+    "MAX_READINGS",
+    "MAX_RUNS",
+    "MAX_SAMPLE_SIZE",
+    "MODES",
+    "Factor",
+    "Grid",
+    "list_grid_text",
+    "load_grid",
+    "toml_value",
+]

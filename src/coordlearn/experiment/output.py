@@ -42,6 +42,7 @@ RESULT_FILES = (
     "independent_degrees.csv",
     "trajectories.csv",
     "transitions.csv",
+    "MANIFEST.csv",  # the SHA-256 and rows of the others (coordlearn.experiment.manifest)
 )
 
 

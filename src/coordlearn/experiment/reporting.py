@@ -15,6 +15,7 @@ Files (one row per observation, the paper's column names where it has them):
 from __future__ import annotations
 
 import gzip
+import io
 import os
 import tempfile
 from pathlib import Path
@@ -66,17 +67,25 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.fchmod(fd, _umask_mode())  # mkstemp makes 0600; a result file is as the umask says
-        data = csv_text(frame).encode("utf-8")
         with os.fdopen(fd, "wb") as fh:
-            if path.suffix == ".gz":
-                with gzip.GzipFile(filename="", mode="wb", fileobj=fh, mtime=0) as gz:
-                    gz.write(data)
-            else:
-                fh.write(data)
+            fh.write(csv_bytes(frame, path.name))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def csv_bytes(frame: pd.DataFrame, name: str) -> bytes:
+    """The bytes of the file ``name`` holding ``frame``: :func:`csv_text`, gzip-compressed
+    with a fixed header (no file name, time 0) when the name ends in ``.gz``, so that the
+    same rows always give the same bytes."""
+    data = csv_text(frame).encode("utf-8")
+    if not name.endswith(".gz"):
+        return data
+    buffer = io.BytesIO()
+    with gzip.GzipFile(filename="", mode="wb", fileobj=buffer, mtime=0) as gz:
+        gz.write(data)
+    return buffer.getvalue()
 
 
 def summary_frame(result: ExperimentResult) -> pd.DataFrame:
@@ -262,6 +271,12 @@ def write_results(
         "transitions.csv": transitions_frame(trajectories),
     }
     paths = [write_file(folder, name, csv_text(frame)) for name, frame in frames.items()]
+    # the manifest of the set, swapped in with it (imported here: it imports this module's
+    # importers)
+    from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
+
+    entries = {name: entry(name, folder.path(name).read_bytes()) for name in frames}
+    paths.append(write_file(folder, MANIFEST_FILE, manifest_bytes(entries).decode("ascii")))
     folder.commit()
     return paths
 

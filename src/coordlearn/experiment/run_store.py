@@ -7,6 +7,14 @@ header: the same rows give the same bytes), so a folder is the same bytes whethe
 ran in one go or was resumed.  A folder whose runs another code version computed is refused
 until :mod:`coordlearn.experiment.carry` has checked and carried them; so is a folder of the
 older layout (plain ``runs.csv`` whose keys hashed the code), which ``carry`` converts.
+
+**A store that proves what it holds.**  Every change of the folder is one atomic step that
+also writes its manifest (:func:`~coordlearn.experiment.manifest.commit`: the runs and the
+degrees of a cell land together or not at all, so no cell is ever stored twice), every
+reader checks the manifest first (:func:`check_store`, :func:`read_summary`,
+:func:`cell_degrees`), and the rows are checked as they are read (:func:`read_runs`,
+:func:`read_degrees`: the columns, one row per run key and run, finite numbers, whole cells),
+each failure one line naming the file, the line and the problem.
 """
 
 from __future__ import annotations
@@ -19,14 +27,20 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coordlearn.experiment.manifest import (
+    DATA_FILES,
+    ManifestError,
+    commit,
+    repair_command,
+    verify,
+)
 from coordlearn.experiment.protocol import RunSummary
-from coordlearn.experiment.reporting import run_row, write_csv_atomic
+from coordlearn.experiment.reporting import csv_bytes, run_row
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
     SweepError,
     code_version,
     stored_code_version,
-    write_code_version,
 )
 from coordlearn.learners import get_spec
 
@@ -61,7 +75,8 @@ LEGACY_FILES = ("runs.csv", "degrees.csv")
 def check_store(folder: Path, grid: str = "GRID") -> bool:
     """Whether ``folder`` holds stored runs that the current code may use (True) or none
     (False); SweepError when it holds runs of another code version or of the older layout,
-    naming the command that carries them."""
+    naming the command that carries them, and ManifestError when a file does not match its
+    manifest (or there is none), naming the command that rebuilds it."""
     carry = f"python -m coordlearn.experiment.carry {grid} --out {folder}"
     legacy = [name for name in LEGACY_FILES if (folder / name).exists()]
     if legacy:
@@ -69,50 +84,87 @@ def check_store(folder: Path, grid: str = "GRID") -> bool:
             f"{folder} stores its runs in the older layout ({legacy[0]}); convert them first: "
             f"{carry}"
         )
-    if not (folder / RUNS_FILE).exists():
+    if not any((folder / name).exists() for name in DATA_FILES):
         return False
     version = stored_code_version(folder)
-    if version is None:
+    if version is None and (folder / RUNS_FILE).exists():
         raise SweepError(
             f"{folder / RUNS_FILE}: no {CODE_VERSION_FILE} beside it names the code of its "
             "runs; choose another --out folder"
         )
-    if version != code_version():
+    if version is not None and version != code_version():
         raise SweepError(
             f"{folder}: its runs were computed by code version {version}, the package is "
             f"{code_version()}; carry them first ({carry}) or choose another --out folder"
         )
-    return True
+    verify(folder, repair_command(folder, None if grid == "GRID" else grid))
+    return (folder / RUNS_FILE).exists()
 
 
 def current_store(folder: Path) -> bool:
-    """Whether ``folder`` holds runs of the current code (a folder to reuse cells from)."""
+    """Whether ``folder`` holds runs of the current code (a folder to reuse cells from); a
+    folder of other code is passed over, a damaged one refused (ManifestError)."""
     try:
         return check_store(folder)
+    except ManifestError:
+        raise
     except SweepError:
         return False
 
 
+def save(
+    folder: Path,
+    store: RunStore,
+    degrees: DegreeStore,
+    extra: Mapping[str, bytes | None] | None = None,
+) -> list[Path]:
+    """Write what changed in ``store`` and ``degrees`` (and the files of ``extra``) in one
+    atomic step with the folder's manifest: a cell's runs and its degrees are stored
+    together or not at all, and a failed write changes nothing (the stores keep their new
+    rows for the next call).  ``code_version.csv`` goes with the first rows."""
+    changes = {**degrees.changes(), **store.changes(), **(extra or {})}
+    if not changes:
+        return []
+    if stored_code_version(folder) is None and CODE_VERSION_FILE not in changes:
+        changes[CODE_VERSION_FILE] = code_version_bytes()
+    paths = commit(folder, changes)
+    degrees.saved()
+    store.saved()
+    return paths
+
+
+def code_version_bytes(version: str | None = None) -> bytes:
+    """The bytes of ``code_version.csv`` naming ``version`` (by default the current one)."""
+    frame = pd.DataFrame({"code_version": [code_version() if version is None else version]})
+    return csv_bytes(frame, CODE_VERSION_FILE)
+
+
 class RunStore:
-    """``runs.csv.gz``: the stored runs, what is complete, and atomic rewrites in grid order.
+    """``runs.csv.gz``: the stored runs, what is complete, and rewrites in grid order
+    (through :func:`save`, with the degrees and the manifest in one step).
 
-    The folder's ``code_version.csv`` is written before the first runs, so that every
-    stored run is named by the code that computed it."""
+    A cell of the grid whose stored runs are not ``runs`` is refused (a damaged file: the
+    store never writes part of a cell)."""
 
-    def __init__(self, folder: Path, order: Sequence[str], runs: int) -> None:
+    def __init__(
+        self, folder: Path, order: Sequence[str], runs: int, rebuild: str | None = None
+    ) -> None:
         self.folder = folder
         self.path = folder / RUNS_FILE
         self.rank = {key: i for i, key in enumerate(order)}
         self.frame = read_runs(self.path)
-        # A key whose rows do not make a whole cell (a hand-edited file) is run again.
         counts = self.frame.groupby("run_key", sort=False)["run"].nunique()
-        mine = [k for k in counts.index if k in self.rank]
-        broken = {k for k in mine if counts[k] != runs}
+        broken = [k for k in counts.index if k in self.rank and counts[k] != runs]
         if broken:
-            self.frame = self.frame[~self.frame["run_key"].isin(broken)]
-        self.complete = {k for k in mine if k not in broken}
+            raise SweepError(
+                f"{self.path}: the cell {broken[0]} holds {counts[broken[0]]} runs, the "
+                f"grid's cells {runs} (a damaged file); rebuild it with "
+                f"{rebuild or repair_command(folder)}"
+            )
+        self.complete = {k for k in counts.index if k in self.rank}
         self.new: list[pd.DataFrame] = []
-        self.dirty = bool(broken)
+        self.dirty = False
+        self._next: pd.DataFrame | None = None
 
     def add(self, rows: pd.DataFrame) -> None:
         self.new.append(rows)
@@ -122,24 +174,32 @@ class RunStore:
     def drop(self, keys: Iterator[str] | Sequence[str]) -> None:
         """Forget stored cells that must run again (their degrees were not kept)."""
         gone = set(keys)
+        self.frame = self._merged()
+        self.new = []
         self.frame = self.frame[~self.frame["run_key"].isin(gone)]
         self.complete -= gone
         self.dirty = True
 
-    def flush(self) -> None:
-        """Write every stored row, the grid's cells first in the grid's order, then runs of
-        other grids in their stored order; nothing if nothing changed."""
-        if not self.dirty:
-            return
+    def _merged(self) -> pd.DataFrame:
+        """Every stored row, the grid's cells first in the grid's order, then runs of other
+        grids in their stored order."""
         frame = pd.concat([self.frame, *self.new], ignore_index=True)
         first = {k: i for i, k in enumerate(dict.fromkeys(frame["run_key"]))}
         rank = frame["run_key"].map(lambda k: self.rank.get(k, len(self.rank) + first[k]))
         frame = frame.assign(_rank=rank).sort_values(["_rank", "run"], kind="mergesort")
-        self.frame = frame.drop(columns="_rank").reset_index(drop=True)
-        self.new = []
-        if stored_code_version(self.folder) is None:
-            write_code_version(self.folder)
-        write_csv_atomic(self.frame, self.path)
+        return frame.drop(columns="_rank").reset_index(drop=True)
+
+    def changes(self) -> dict[str, bytes | None]:
+        """The new ``runs.csv.gz`` if anything changed (for :func:`save`)."""
+        if not self.dirty:
+            return {}
+        self._next = self._merged()
+        return {RUNS_FILE: csv_bytes(self._next, RUNS_FILE)}
+
+    def saved(self) -> None:
+        """The changes are on disk."""
+        if self._next is not None:
+            self.frame, self.new, self._next = self._next, [], None
         self.dirty = False
 
 
@@ -150,13 +210,10 @@ class RunStore:
 DEGREE_COLUMNS = ("run_key", "robot", "cell", "independent_degree")
 
 
-def read_degrees(path: Path) -> pd.DataFrame:
-    # the run keys as text (a key of digits only is not a number), an empty degree as NaN
-    return pd.read_csv(path, dtype={"run_key": str}, keep_default_na=False, na_values=[""])
-
-
 class DegreeStore:
-    """``degrees.csv.gz``: the independent degrees of the stored cells, in the runs' order."""
+    """``degrees.csv.gz``: the independent degrees of the stored cells, in the runs' order
+    (written through :func:`save`, with the runs).  A cell's degrees, added again, replace
+    its stored ones: a cell is never stored twice."""
 
     def __init__(self, folder: Path, order: Sequence[str]) -> None:
         self.folder = folder
@@ -164,8 +221,6 @@ class DegreeStore:
         self.rank = {key: i for i, key in enumerate(order)}
         if self.path.exists():
             self.frame = read_degrees(self.path)
-            if tuple(self.frame.columns) != DEGREE_COLUMNS:
-                raise SweepError(f"{self.path}: not a sweep's degrees file; choose another --out")
         else:
             self.frame = pd.DataFrame(
                 {c: pd.Series(dtype=str if c == "run_key" else float) for c in DEGREE_COLUMNS}
@@ -173,6 +228,7 @@ class DegreeStore:
         self.keys = set(self.frame["run_key"])
         self.new: list[pd.DataFrame] = []
         self.dirty = False
+        self._next: pd.DataFrame | None = None
 
     def adopt(self, key: str, rows: pd.DataFrame) -> None:
         """Take a cell's stored degrees from another sweep's file."""
@@ -187,28 +243,34 @@ class DegreeStore:
         """Forget stored cells (``coordlearn sweep --prune``)."""
         gone = set(keys) & self.keys
         if gone:
-            self.flush()
-            self.frame = self.frame[~self.frame["run_key"].isin(gone)]
+            merged = self._merged()
+            self.frame = merged[~merged["run_key"].isin(gone)]
+            self.new = []
             self.keys -= gone
             self.dirty = True
 
-    def flush(self) -> None:
-        if not self.new and not self.dirty:
-            return
-        if not self.new and self.frame.empty:  # every cell pruned: no degrees file, as before
-            self.path.unlink(missing_ok=True)
-            self.dirty = False
-            return
-        frame = pd.concat([self.frame, *self.new], ignore_index=True)
+    def _merged(self) -> pd.DataFrame:
+        fresh = {str(k) for rows in self.new for k in rows["run_key"].unique()}
+        kept = self.frame[~self.frame["run_key"].isin(fresh)]  # a cell added again replaces
+        frame = pd.concat([kept, *self.new], ignore_index=True)
         first = {k: i for i, k in enumerate(dict.fromkeys(frame["run_key"]))}
         rank = frame["run_key"].map(lambda k: self.rank.get(k, len(self.rank) + first[k]))
         frame = frame.assign(_rank=rank).sort_values(["_rank", "robot", "cell"], kind="mergesort")
-        self.frame = frame.drop(columns="_rank").reset_index(drop=True)
-        self.new = []
+        return frame.drop(columns="_rank").reset_index(drop=True)
+
+    def changes(self) -> dict[str, bytes | None]:
+        """The new ``degrees.csv.gz`` (None: no cell left, no file) if anything changed."""
+        if not self.new and not self.dirty:
+            return {}
+        self._next = self._merged()
+        if self._next.empty:  # every cell pruned: no degrees file, as before
+            return {DEGREES_FILE: None} if self.path.exists() else {}
+        return {DEGREES_FILE: csv_bytes(self._next, DEGREES_FILE)}
+
+    def saved(self) -> None:
+        if self._next is not None:
+            self.frame, self.new, self._next = self._next, [], None
         self.dirty = False
-        if stored_code_version(self.folder) is None:
-            write_code_version(self.folder)
-        write_csv_atomic(self.frame, self.path)
 
 
 def degree_rows(key: str, results: list[RunSummary]) -> pd.DataFrame:
@@ -267,27 +329,197 @@ def has_degrees(approach: str) -> bool:
 
 def read_runs(path: Path) -> pd.DataFrame:
     """The stored runs of ``path`` (plain or gzip CSV by its name), every column of
-    :data:`RUN_COLUMNS` in its type; an empty frame if there is no such file."""
+    :data:`RUN_COLUMNS` in its type; an empty frame if there is no such file.
+
+    The rows are checked as they are read: one row per run key and run, the runs of a key
+    stored together and whole (runs 0 to n-1), text where text belongs and finite numbers
+    (``steps_max`` and ``steps_mean`` are blank exactly when no episode arrived).  A failure
+    is one SweepError naming the file, the line and the problem."""
     if not path.exists():
         return pd.DataFrame({c: pd.Series(dtype=_dtype(c)) for c in RUN_COLUMNS})
+    # the keys as text (a key of digits only is not a number) and every measure as a float,
+    # so that the summary of a file does not depend on which rows it holds
+    frame = _read_table(path, RUN_COLUMNS, {c: _dtype(c) for c in RUN_COLUMNS}, "runs")
+    bad = _first_bad(path, frame)
+    if bad is not None:
+        raise bad
+    return frame
+
+
+def read_degrees(path: Path) -> pd.DataFrame:
+    """The stored independent degrees of ``path``, checked as they are read: one row per run
+    key, robot and cell, every key whole (robots 1 and 2 over the same cells 0 to n-1, or
+    the one row ``robot`` 0, ``cell`` -1 with a blank degree of an approach that reports
+    none) and every degree a number in [0, 1]; a failure is one SweepError naming the file,
+    the line and the problem."""
+    dtypes = {"run_key": str, "robot": "int64", "cell": "int64", "independent_degree": "float64"}
+    frame = _read_table(path, DEGREE_COLUMNS, dtypes, "degrees")
+
+    def fail(index: int, problem: str) -> SweepError:
+        return _row_error(path, index, problem)
+
+    blank_key = frame["run_key"].isna()
+    if blank_key.any():
+        raise fail(int(np.flatnonzero(blank_key)[0]), "a blank run_key")
+    robot, cell, xi = frame["robot"], frame["cell"], frame["independent_degree"]
+    placeholder = robot == 0
+    wrong = ~robot.isin([0, 1, 2]) | (placeholder & ((cell != -1) | xi.notna()))
+    wrong |= ~placeholder & (cell < 0)
+    if wrong.any():
+        i = int(np.flatnonzero(wrong)[0])
+        raise fail(i, f"robot {robot[i]}, cell {cell[i]} is not a robot's cell")
+    value = ~placeholder & ~(np.isfinite(xi) & (xi >= 0) & (xi <= 1))
+    if value.any():
+        i = int(np.flatnonzero(value)[0])
+        shown = "blank" if pd.isna(xi[i]) else repr(float(xi[i]))
+        raise fail(i, f"independent_degree is {shown}, not a number in [0, 1]")
+    twice = frame.duplicated(["run_key", "robot", "cell"])
+    if twice.any():
+        i = int(np.flatnonzero(twice)[0])
+        raise fail(i, f"run key {frame['run_key'][i]}, robot {robot[i]}, cell {cell[i]} again")
+    _check_blocks(path, frame)
+    groups = frame.groupby("run_key", sort=False)
+    for key, g in groups:
+        rows = g.index
+        if (g["robot"] == 0).any():
+            if len(g) != 1:
+                raise fail(int(rows[0]), f"the cell {key} has a robot-0 row and others")
+            continue
+        cells = [np.sort(g["cell"][g["robot"] == r].to_numpy()) for r in (1, 2)]
+        whole = len(cells[0]) > 0 and all(
+            len(c) == len(cells[0]) and (c == np.arange(len(c))).all() for c in cells
+        )
+        if not whole:
+            raise fail(
+                int(rows[0]),
+                f"the cell {key}'s degrees are not whole (robots 1 and 2 "
+                "over the same cells 0 to n-1)",
+            )
+    return frame
+
+
+def _read_table(
+    path: Path, columns: Sequence[str], dtypes: Mapping[str, Any], kind: str
+) -> pd.DataFrame:
+    """``path`` parsed with ``dtypes`` after its header is checked; a parse failure is one
+    SweepError naming the line (blank lines are kept as rows, so that the line of row ``i``
+    is ``i + 2``)."""
+    what = f"not a sweep's {kind} file"
     try:
         head = pd.read_csv(path, nrows=0)
-        if tuple(head.columns) == RUN_COLUMNS:
-            # the keys as text (a key of digits only is not a number) and every measure as
-            # a float, so that the summary of a file does not depend on which rows it holds
-            return pd.read_csv(
-                path,
-                dtype={c: _dtype(c) for c in RUN_COLUMNS},
-                keep_default_na=False,
-                na_values=[""],
-            )
+    except pd.errors.EmptyDataError:
+        raise SweepError(f"{path}:1: {what} (it is empty); {_rebuild(path)}") from None
     except (ValueError, OSError, EOFError, zlib.error) as exc:
         # (pandas' parser and decoding errors are ValueErrors, gzip's are OSErrors)
-        raise SweepError(f"{path}: not a sweep's runs file ({exc})") from None
-    raise SweepError(
-        f"{path}: not a sweep's runs file (its columns are {', '.join(head.columns)}); "
-        "choose another --out folder"
-    )
+        raise SweepError(f"{path}: {what} ({_one_line(exc)}); {_rebuild(path)}") from None
+    if tuple(head.columns) != tuple(columns):
+        raise SweepError(
+            f"{path}:1: {what} (its columns are {', '.join(map(str, head.columns))}); "
+            "choose another --out folder"
+        )
+    options: dict[str, Any] = {"keep_default_na": False, "na_values": [""]}
+    try:
+        return pd.read_csv(path, dtype=dict(dtypes), skip_blank_lines=False, **options)
+    except (ValueError, OSError, EOFError, zlib.error) as exc:
+        first = exc
+    # find the line: every field as text, then the first that is not of its column's type
+    try:
+        text = pd.read_csv(path, dtype=str, skip_blank_lines=False, **options)
+    except (ValueError, OSError, EOFError, zlib.error) as exc:
+        raise SweepError(f"{path}: {what} ({_one_line(exc)}); {_rebuild(path)}") from None
+    for column, kind_of in dtypes.items():
+        if kind_of is str:
+            continue
+        values = text[column]
+        parsed = pd.to_numeric(values, errors="coerce")
+        wrong = parsed.isna() & values.notna()
+        if kind_of == "int64":
+            wrong |= values.isna() | (parsed.notna() & (parsed != parsed.round()))
+        if wrong.any():
+            i = int(np.flatnonzero(wrong)[0])
+            shown = "blank" if pd.isna(values[i]) else repr(values[i])
+            raise _row_error(path, i, f"{column} is {shown}, not a {_word(kind_of)}")
+    raise SweepError(f"{path}: {what} ({_one_line(first)}); {_rebuild(path)}")
+
+
+def _word(kind: Any) -> str:
+    return "whole number" if kind == "int64" else "number"
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _rebuild(path: Path) -> str:
+    return f"rebuild it with {repair_command(path.parent)}"
+
+
+def _row_error(path: Path, index: int, problem: str) -> SweepError:
+    return SweepError(f"{path}:{index + 2}: {problem}; {_rebuild(path)}")
+
+
+def _check_blocks(path: Path, frame: pd.DataFrame) -> None:
+    """Every run key's rows stored together (the store writes them so)."""
+    keys = frame["run_key"]
+    starts = keys.ne(keys.shift())
+    again = starts & keys[starts].duplicated().reindex(keys.index, fill_value=False)
+    if again.any():
+        i = int(np.flatnonzero(again)[0])
+        raise _row_error(path, i, f"the rows of run key {keys[i]} are not stored together")
+
+
+def _first_bad(path: Path, frame: pd.DataFrame) -> SweepError | None:
+    """The first problem of a runs file's rows (see :func:`read_runs`), or None."""
+    for column in _TEXT_COLUMNS:
+        blank = frame[column].isna()
+        if blank.any():
+            return _row_error(path, int(np.flatnonzero(blank)[0]), f"{column} is blank")
+    negative = (frame["run"] < 0) | (frame["seed"] < 0)
+    if negative.any():
+        return _row_error(path, int(np.flatnonzero(negative)[0]), "a negative run or seed")
+    arrived = frame["arrived_fraction"] > 0
+    for column in RUN_COLUMNS:
+        if column in _TEXT_COLUMNS or column in _INT_COLUMNS:
+            continue
+        values = frame[column].to_numpy()
+        wrong = ~np.isfinite(values)
+        if column in ("steps_max", "steps_mean"):  # blank when no episode arrived
+            wrong &= ~(np.isnan(values) & ~arrived.to_numpy())
+        if wrong.any():
+            i = int(np.flatnonzero(wrong)[0])
+            shown = "blank" if np.isnan(values[i]) else repr(float(values[i]))
+            return _row_error(path, i, f"{column} is {shown}, not a finite number")
+    twice = frame.duplicated(["run_key", "run"])
+    if twice.any():
+        i = int(np.flatnonzero(twice)[0])
+        first = int(
+            np.flatnonzero(
+                (frame["run_key"] == frame["run_key"][i]) & (frame["run"] == frame["run"][i])
+            )[0]
+        )
+        return _row_error(
+            path,
+            i,
+            f"run {frame['run'][i]} of run key {frame['run_key'][i]} again (first "
+            f"on line {first + 2})",
+        )
+    try:
+        _check_blocks(path, frame)
+    except SweepError as exc:
+        return exc
+    grouped = frame.groupby("run_key", sort=False)["run"]
+    sizes, lows, highs = grouped.size(), grouped.min(), grouped.max()
+    gaps = sizes.index[(lows != 0) | (highs != sizes - 1)]
+    if len(gaps):
+        key = gaps[0]
+        i = int(np.flatnonzero(frame["run_key"] == key)[0])
+        return _row_error(
+            path,
+            i,
+            f"the cell {key} holds {sizes[key]} runs numbered {lows[key]} to "
+            f"{highs[key]} (a run is missing)",
+        )
+    return None
 
 
 def _dtype(column: str) -> Any:
@@ -304,9 +536,70 @@ def run_rows(key: str, rid: str, results: list[RunSummary]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(RUN_COLUMNS))
 
 
-def read_summary(folder: str | Path) -> pd.DataFrame:
-    """A sweep's ``summary.csv``, its reading ids and run keys as text."""
-    return pd.read_csv(Path(folder) / "summary.csv", dtype={"reading_id": str, "run_key": str})
+def read_summary(folder: str | Path, verified: bool = True) -> pd.DataFrame:
+    """A sweep's ``summary.csv``, its reading ids and run keys as text; the folder's files
+    checked against its manifest first (ManifestError naming a changed file), unless
+    ``verified`` is False (a caller that checked them itself)."""
+    where = Path(folder)
+    if verified:
+        verify(where)
+    try:
+        return pd.read_csv(where / "summary.csv", dtype={"reading_id": str, "run_key": str})
+    except pd.errors.EmptyDataError:
+        raise SweepError(
+            f"{where / 'summary.csv'}: empty; {_rebuild(where / 'summary.csv')}"
+        ) from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{where / 'summary.csv'}: {_one_line(exc)}") from None
+
+
+def check_rows(folder: Path) -> None:
+    """Check every data file of ``folder`` as its reader does (what ``seal`` certifies): a
+    sweep's run store, degrees, code version and tables, or a result folder's tables; one
+    SweepError naming the file, the line and the problem."""
+    sweep = any((folder / n).exists() for n in (RUNS_FILE, DEGREES_FILE, CODE_VERSION_FILE))
+    if not sweep:
+        for name in DATA_FILES:
+            if (folder / name).exists():
+                _plain_table(folder / name)
+        return
+    runs = read_runs(folder / RUNS_FILE)
+    keys = set(runs["run_key"])
+    if (folder / DEGREES_FILE).exists():
+        strays = set(read_degrees(folder / DEGREES_FILE)["run_key"]) - keys
+        if strays:
+            raise SweepError(
+                f"{folder / DEGREES_FILE}: the degrees of {len(strays)} cell(s) without runs "
+                f"(e.g. {sorted(strays)[0]}); {_rebuild(folder / DEGREES_FILE)}"
+            )
+    if stored_code_version(folder) is None:
+        raise SweepError(f"{folder}: no {CODE_VERSION_FILE} names the code of its runs")
+    for name in ("readings.csv", "summary.csv"):
+        if (folder / name).exists():
+            _plain_table(folder / name)
+    if (folder / "summary.csv").exists():
+        summary = read_summary(folder, verified=False)
+        if "run_key" in summary.columns:
+            missing = set(summary["run_key"]) - keys
+            if missing:
+                raise SweepError(
+                    f"{folder / 'summary.csv'}: {len(missing)} row(s) name runs the store "
+                    f"lacks (e.g. {sorted(missing)[0]}); {_rebuild(folder / 'summary.csv')}"
+                )
+
+
+def _plain_table(path: Path) -> None:
+    # a table of a result folder: it parses, every line has the header's fields, no blank line
+    try:
+        frame = pd.read_csv(path, dtype=str, keep_default_na=False, skip_blank_lines=False)
+    except (ValueError, OSError, EOFError, zlib.error) as exc:
+        raise SweepError(f"{path}: {_one_line(exc)}") from None
+    blank = (frame == "").all(axis=1) if len(frame.columns) else pd.Series(dtype=bool)
+    if blank.any():
+        raise _row_error(path, int(np.flatnonzero(blank)[0]), "a blank line")
+    text = path.read_bytes()
+    if text and not text.endswith(b"\n"):
+        raise SweepError(f"{path}: its last line has no end (a truncated file)")
 
 
 #: The columns of :func:`cell_degrees` (those of ``coordlearn reproduce``'s
@@ -320,13 +613,14 @@ def cell_degrees(folder: str | Path, summary: pd.DataFrame | None = None) -> pd.
     joined by its run key with ``degrees.csv.gz``; an empty frame when the sweep has no IDL or
     CL cells."""
     where = Path(folder)
+    verify(where)
     path = where / DEGREES_FILE
     if not path.exists():
         return pd.DataFrame(columns=list(CELL_DEGREE_COLUMNS))
     stored = read_degrees(path)
     stored = stored[stored["robot"] > 0]
     if summary is None:
-        summary = read_summary(where)
+        summary = read_summary(where, verified=False)
     if "run_key" not in summary.columns:
         raise SweepError(
             f"{where / 'summary.csv'}: no run_key column (written by an older coordlearn); "
@@ -348,7 +642,9 @@ __all__ = [
     "RunStore",
     "adopt",
     "cell_degrees",
+    "check_rows",
     "check_store",
+    "code_version_bytes",
     "current_store",
     "degree_rows",
     "has_degrees",
@@ -356,4 +652,5 @@ __all__ = [
     "read_runs",
     "read_summary",
     "run_rows",
+    "save",
 ]

@@ -73,18 +73,26 @@ from typing import Any
 import pandas as pd
 from tqdm import tqdm
 
+from coordlearn.experiment import manifest
 from coordlearn.experiment.executors import BATCH_RUNS, check_dask, results
 from coordlearn.experiment.grid_file import Grid, load_grid
 from coordlearn.experiment.metrics import summarise_frame
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, RunSummary, Task, run_seeds
+from coordlearn.experiment.protocol import (
+    SUMMARY_COLUMNS,
+    RunSummary,
+    Task,
+    available_memory,
+    memory_needed,
+    run_seeds,
+)
 from coordlearn.experiment.readings import Reading
-from coordlearn.experiment.reporting import check_writable, write_csv_atomic
+from coordlearn.experiment.reporting import check_writable, csv_bytes
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
     SweepError,
     reading_id,
     run_key,
-    write_code_version,
+    stored_code_version,
 )
 from coordlearn.experiment.run_store import (
     RUNS_FILE,
@@ -92,9 +100,11 @@ from coordlearn.experiment.run_store import (
     RunStore,
     adopt,
     check_store,
+    code_version_bytes,
     has_degrees,
     read_runs,
     run_rows,
+    save,
 )
 
 # How often finished cells are written to the run store while a sweep goes on: rewriting the
@@ -104,6 +114,52 @@ from coordlearn.experiment.run_store import (
 # writes every finished cell.
 _FLUSH_SECONDS = 5.0
 _FLUSH_SHARE = 0.02
+
+# What a sweep keeps in memory besides the runs in progress (rough upper bounds, from the
+# sizes alone): a stored run's row (in the store's frame, and its task), and a reading
+# (its fields, id and cells' keys).
+_ROW_BYTES = 1_000.0
+_READING_BYTES = 20_000.0
+
+
+def check_limits(grid: Grid, jobs: int, dask: str | None) -> None:
+    """Refuse a sweep whose runs would need more memory than this machine has, before any
+    work: ``run``'s estimate (:func:`~coordlearn.experiment.protocol.memory_needed`) for
+    the runs in progress on this machine's workers, plus what the sweep keeps (the pending
+    runs of the cells in progress, every stored run's row, the readings)."""
+    readings = grid.readings()
+    pairs = [(d, a) for d in grid.domains for a in grid.approaches]
+    step_cap = max(r.dynamics.step_cap for r in readings)
+    params = grid.params
+    per_cell = [
+        memory_needed([c], params, step_cap, samples=0, curve_bin=grid.episodes) for c in pairs
+    ]
+    per_run = max(p for p, _ in per_cell)
+    kept_run = max(k for _, k in per_cell)
+    cells = len(readings) * len(pairs)
+    units = cells * -(-grid.runs // BATCH_RUNS)
+    workers = min(jobs, units)
+    local = 1 if dask not in (None, "local") else workers  # a cluster's workers are not ours
+    running = per_run * local
+    kept = (
+        kept_run * grid.runs * (workers + 1)
+        + _ROW_BYTES * cells * grid.runs
+        + _READING_BYTES * len(readings)
+    )
+    have = available_memory()
+    if running + kept > have:
+        raise SweepError(
+            f"{grid.path}: {len(readings)} reading(s) x {len(pairs)} cell(s) x {grid.runs} runs "
+            f"x {grid.episodes} episodes need about {_gib(running + kept)} ({_gib(running)} "
+            f"for the runs in progress, {_gib(kept)} kept), more than the {_gib(have)} "
+            "available; lower runs, episodes or the readings, or --jobs"
+        )
+
+
+def _gib(n: float) -> str:
+    if n >= 2**28:
+        return f"{n / 2**30:.1f} GiB"
+    return f"{n / 2**20:.0f} MiB" if n >= 2**20 else f"{n / 2**10:.0f} KiB"
 
 
 @dataclass(frozen=True)
@@ -145,6 +201,7 @@ def run_sweep(
     *,
     limit: int | None = None,
     prune: bool = False,
+    repair: bool = False,
 ) -> SweepResult:
     """Run every (reading, domain, approach) cell of ``grid`` that ``out/runs.csv.gz``
     lacks, then write ``readings.csv`` and ``summary.csv``.
@@ -161,11 +218,21 @@ def run_sweep(
         prune: once every cell is stored, drop the stored cells that are not the grid's
             (runs of readings that a rewritten list no longer names); by default they stay,
             so that a grid that names them again reuses them.
+        repair: first drop the files of ``out`` that do not match its manifest
+            (:func:`coordlearn.experiment.manifest.repair`), then run what they held.
+
+    Raises:
+        SweepError: a bad argument, a sweep larger than the memory (before any work), a
+            folder of other code, or a damaged folder (ManifestError, or a row that fails
+            its check), one line naming the file and the command that rebuilds it.
     """
     if jobs < 1:
         raise SweepError(f"jobs must be at least 1, got {jobs}")
     check_dask(dask)
+    check_limits(grid, jobs, dask)
     folder = check_writable(out)
+    if repair:
+        manifest.repair(folder)
     readings = grid.readings()
     ids = [reading_id(r) for r in readings]
     params = grid.params
@@ -175,7 +242,8 @@ def run_sweep(
     keys = [run_key(readings[ri], d, a, params, grid.seed) for ri, d, a in cells]
     order = list(dict.fromkeys(keys))
     check_store(folder, str(grid.path))
-    store = RunStore(folder, order, grid.runs)
+    rebuild = manifest.repair_command(folder, grid.path)
+    store = RunStore(folder, order, grid.runs, rebuild)
     degrees = DegreeStore(folder, order)
     first: dict[str, tuple[int, str, str]] = {}  # the first cell (and reading) of each key
     for cell, k in zip(cells, keys):
@@ -208,6 +276,13 @@ def run_sweep(
         tasks += runs
         task_keys += [k] * len(runs)
 
+    workers = min(jobs, max(len(units), 1))
+    if units and jobs > workers:
+        print(
+            f"coordlearn: note: --jobs {jobs}: {workers} worker(s) for the {len(units)} "
+            f"batch(es) of {len(tasks)} run(s) to do",
+            file=sys.stderr,
+        )
     pending: dict[str, list[RunSummary]] = {}
     executed = 0
     bar = tqdm(
@@ -220,7 +295,7 @@ def run_sweep(
     )
     last, cost = time.monotonic(), 0.0
     try:
-        for i, result in results(tasks, units, jobs, dask):
+        for i, result in results(tasks, units, workers, dask):
             k = task_keys[i]
             executed += 1
             ri, d, a = first[k]
@@ -234,14 +309,14 @@ def run_sweep(
                     degrees.add(k, done)
                 if time.monotonic() - last >= max(_FLUSH_SECONDS, cost / _FLUSH_SHARE):
                     began = time.monotonic()
-                    degrees.flush()
-                    store.flush()
+                    save(folder, store, degrees)
                     last = time.monotonic()
                     cost = last - began
     finally:
         bar.close()
-        degrees.flush()  # every finished cell, even when the sweep was interrupted
-        store.flush()
+        # every finished cell, even when the sweep was interrupted: its runs and degrees in
+        # one step with the manifest (a failed write leaves the folder as it was)
+        save(folder, store, degrees)
 
     complete = len(todo) == len(missing)
     if complete and prune:
@@ -249,8 +324,7 @@ def run_sweep(
         if others:
             store.drop(sorted(others))
             degrees.drop(sorted(others))
-            degrees.flush()
-            store.flush()
+            save(folder, store, degrees)
     summary = None
     paths: list[Path] = [store.path] if store.path.exists() else []
     if complete:
@@ -261,15 +335,21 @@ def run_sweep(
         table = pd.DataFrame(
             [{"reading_id": rid, "name": r.name, **r.fields()} for r, rid in zip(readings, ids)]
         )
-        write_csv_atomic(table, folder / "readings.csv")
-        write_csv_atomic(summary, folder / "summary.csv")
-        write_code_version(folder)  # (a folder whose cells were all stored has it already)
+        tables: dict[str, bytes | None] = {
+            "readings.csv": csv_bytes(table, "readings.csv"),
+            "summary.csv": csv_bytes(summary, "summary.csv"),
+        }
+        if stored_code_version(folder) is None:  # (a folder whose cells were all stored has it)
+            tables[CODE_VERSION_FILE] = code_version_bytes()
+        # earlier versions kept the degrees per cell in a file of their own, which would now
+        # describe another set than the one just written (cell_degrees() joins them instead)
+        if (folder / "independent_degrees.csv").exists():
+            tables["independent_degrees.csv"] = None
+        manifest.commit(folder, tables)
         paths += [folder / "readings.csv", folder / "summary.csv", folder / CODE_VERSION_FILE]
         if degrees.path.exists():
             paths.append(degrees.path)
-        # earlier versions kept the degrees per cell in a file of their own, which would now
-        # describe another set than the one just written (cell_degrees() joins them instead)
-        (folder / "independent_degrees.csv").unlink(missing_ok=True)
+        paths.append(folder / manifest.MANIFEST_FILE)
     return SweepResult(
         folder,
         tuple(readings),
@@ -361,6 +441,12 @@ def add_parser(sub: argparse._SubParsersAction[Any]) -> None:
         action="store_true",
         help="once complete, drop the stored cells that are not the grid's (a rewritten list)",
     )
+    p.add_argument(
+        "--repair",
+        action="store_true",
+        help="first drop the files of --out that do not match its manifest, then run what "
+        "they held",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -369,7 +455,11 @@ def main(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise SweepError(f"--jobs must be at least 1, got {args.jobs}")
     check_dask(args.dask)
+    check_limits(grid, args.jobs, args.dask)
     out = check_writable(args.out)
+    manifest.clean_swaps(out)  # (the caller holds the folder's lock)
+    if not args.repair:
+        check_store(out, str(grid.path))  # a damaged folder: one line, before the banner
     where = (
         f"{args.jobs} job(s)"
         if args.dask is None
@@ -382,7 +472,7 @@ def main(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     try:
-        result = run_sweep(grid, out, args.jobs, args.dask, prune=args.prune)
+        result = run_sweep(grid, out, args.jobs, args.dask, prune=args.prune, repair=args.repair)
     except KeyboardInterrupt:
         print(
             f"coordlearn: interrupted; the finished cells are kept in {out / RUNS_FILE}, "
@@ -400,4 +490,4 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["SweepResult", "add_parser", "main", "run_sweep"]
+__all__ = ["SweepResult", "add_parser", "check_limits", "main", "run_sweep"]
