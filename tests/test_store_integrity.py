@@ -475,3 +475,16 @@ def test_a_sweep_can_be_interrupted_in_a_real_process_and_resumed_whole(stored, 
     for name in ("runs.csv.gz", "degrees.csv.gz", "summary.csv", MANIFEST_FILE):
         assert (out / name).read_bytes() == (stored[1] / name).read_bytes(), name
     assert not list(tmp_path.glob(".out.swap-*"))
+
+
+@pytest.mark.parametrize("damage", ["edited summary", "missing manifest"])
+def test_plausibles_readers_refuse_a_damaged_screen(stored, tmp_path, monkeypatch, damage):
+    from coordlearn.experiment import plausible
+
+    out = copy(stored, tmp_path, "screen-literal")
+    DAMAGE[damage](out)
+    monkeypatch.setattr(plausible, "sweep_folder", lambda name: tmp_path / name)
+    with pytest.raises(plausible.PlausibleError) as err:
+        plausible.complete_folder("screen-literal")
+    one_line(str(err.value))
+    assert "manifest" in str(err.value).lower()

@@ -32,6 +32,7 @@ import pandas as pd
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment.grid_file import list_grid_text
+from coordlearn.experiment.manifest import verify
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.learners import approach_names
 from coordlearn.paths import data_dir
@@ -160,6 +161,10 @@ def complete_folder(name: str) -> Path:
             f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
             f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
         )
+    try:  # every file as its manifest names it (a truncated or edited summary.csv is refused)
+        verify(folder)
+    except ValueError as exc:
+        raise PlausibleError(str(exc)) from None
     return folder
 
 
