@@ -352,6 +352,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (CarryError, SweepError, OutputError) as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
+    except (ValueError, KeyError, OSError) as exc:  # anything else: one line, never a traceback
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"coordlearn: error: {args.out}: {message}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(
             f"coordlearn: interrupted; each file in {args.out} is whole, and the same "

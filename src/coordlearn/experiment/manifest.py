@@ -320,6 +320,21 @@ def clean_swaps(folder: Path) -> None:
         shutil.rmtree(stale, ignore_errors=True)
 
 
+def check_swappable(folder: Path) -> None:
+    """Make sure that :func:`commit` can build a new set beside ``folder`` (its parent must
+    take a new folder), before any work; OutputError otherwise."""
+    real = folder.resolve()
+    probe = real.parent / f".{real.name}{_SWAP}{os.getpid()}-probe"
+    try:
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as exc:
+        raise OutputError(
+            f"cannot write to {folder}: its files are replaced by a folder built beside it, "
+            f"and {real.parent} takes none ({exc.strerror or exc})"
+        ) from None
+
+
 def commit(
     folder: str | Path, changes: Mapping[str, bytes | None], *, keep_entries: bool = True
 ) -> list[Path]:
@@ -515,6 +530,7 @@ __all__ = [
     "MANIFEST_COLUMNS",
     "MANIFEST_FILE",
     "ManifestError",
+    "check_swappable",
     "clean_swaps",
     "commit",
     "count_rows",

@@ -29,6 +29,7 @@ import pandas as pd
 
 from coordlearn.experiment.manifest import (
     DATA_FILES,
+    MANIFEST_FILE,
     ManifestError,
     commit,
     repair_command,
@@ -378,23 +379,29 @@ def read_degrees(path: Path) -> pd.DataFrame:
         i = int(np.flatnonzero(twice)[0])
         raise fail(i, f"run key {frame['run_key'][i]}, robot {robot[i]}, cell {cell[i]} again")
     _check_blocks(path, frame)
-    groups = frame.groupby("run_key", sort=False)
-    for key, g in groups:
-        rows = g.index
-        if (g["robot"] == 0).any():
-            if len(g) != 1:
-                raise fail(int(rows[0]), f"the cell {key} has a robot-0 row and others")
-            continue
-        cells = [np.sort(g["cell"][g["robot"] == r].to_numpy()) for r in (1, 2)]
-        whole = len(cells[0]) > 0 and all(
-            len(c) == len(cells[0]) and (c == np.arange(len(c))).all() for c in cells
-        )
-        if not whole:
-            raise fail(
-                int(rows[0]),
-                f"the cell {key}'s degrees are not whole (robots 1 and 2 "
-                "over the same cells 0 to n-1)",
-            )
+    # every key whole, computed per (key, robot) at once (a store holds thousands of keys)
+    stats = frame.groupby(["run_key", "robot"], sort=False)["cell"].agg(["size", "min", "max"])
+    stats = stats.reset_index()
+    by_key = stats.groupby("run_key", sort=False)
+    robots = by_key["robot"].size()
+    with_none = stats["robot"].eq(0).groupby(stats["run_key"], sort=False).any()
+    single = stats["size"].groupby(stats["run_key"], sort=False).max() == 1
+    contiguous = (
+        (stats["min"].eq(0) & stats["max"].eq(stats["size"] - 1))
+        .groupby(stats["run_key"], sort=False)
+        .all()
+    )
+    same_cells = by_key["size"].nunique() == 1
+    mixed = with_none & ~((robots == 1) & single)
+    partial = ~with_none & ~((robots == 2) & contiguous & same_cells)
+    for wrong, problem in (
+        (mixed, "has a robot-0 row and others"),
+        (partial, "has degrees that are not whole (robots 1 and 2 over the same cells 0 to n-1)"),
+    ):
+        if wrong.any():
+            key = wrong.index[np.flatnonzero(wrong.to_numpy())[0]]
+            first = int(np.flatnonzero((frame["run_key"] == key).to_numpy())[0])
+            raise fail(first, f"the cell {key} {problem}")
     return frame
 
 
@@ -451,6 +458,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _rebuild(path: Path) -> str:
+    if not (path.parent / MANIFEST_FILE).exists():  # nothing to repair from: start it again
+        return f"remove {path.name} and run its sweep again"
     return f"rebuild it with {repair_command(path.parent)}"
 
 

@@ -231,6 +231,7 @@ def run_sweep(
     check_dask(dask)
     check_limits(grid, jobs, dask)
     folder = check_writable(out)
+    manifest.check_swappable(folder)
     if repair:
         manifest.repair(folder)
     readings = grid.readings()
@@ -345,7 +346,14 @@ def run_sweep(
         # describe another set than the one just written (cell_degrees() joins them instead)
         if (folder / "independent_degrees.csv").exists():
             tables["independent_degrees.csv"] = None
-        manifest.commit(folder, tables)
+        # (a folder already whole is left as it is: the same bytes are not swapped in again)
+        tables = {
+            name: data
+            for name, data in tables.items()
+            if not ((folder / name).is_file() and (folder / name).read_bytes() == data)
+        }
+        if tables:
+            manifest.commit(folder, tables)
         paths += [folder / "readings.csv", folder / "summary.csv", folder / CODE_VERSION_FILE]
         if degrees.path.exists():
             paths.append(degrees.path)
