@@ -488,3 +488,14 @@ def test_plausibles_readers_refuse_a_damaged_screen(stored, tmp_path, monkeypatc
         plausible.complete_folder("screen-literal")
     one_line(str(err.value))
     assert "manifest" in str(err.value).lower()
+
+
+def test_the_robot_cell_studys_readers_refuse_a_damaged_sweep(stored, tmp_path, monkeypatch):
+    from coordlearn.experiment import robot_cells
+
+    out = copy(stored, tmp_path, "cells-identified-CIT")
+    DAMAGE["edited summary"](out)
+    monkeypatch.setattr(robot_cells, "sweep_folder", lambda name: tmp_path / name)
+    with pytest.raises(robot_cells.CellsError, match="does not match its manifest") as err:
+        robot_cells.complete_folder("cells-identified-CIT")
+    one_line(str(err.value))

@@ -41,6 +41,7 @@ import pandas as pd
 
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment.grid_file import list_grid_text, toml_value
+from coordlearn.experiment.manifest import verify
 from coordlearn.experiment.plausible import pooled, readings_of, scored
 from coordlearn.experiment.readings import LITERAL, Reading, resolve
 from coordlearn.experiment.run_keys import reading_id
@@ -187,6 +188,10 @@ def complete_folder(name: str) -> Path:
             f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
             f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
         )
+    try:  # every file as its manifest names it
+        verify(folder)
+    except ValueError as exc:
+        raise CellsError(str(exc)) from None
     return folder
 
 
