@@ -58,6 +58,16 @@ and whenever the sweep stops, even by an interruption; gzip with a fixed header)
 store is kept in the grid's order, and ``summary.csv`` is always computed from the stored
 (rounded) rows; so the files are byte-identical whether the sweep ran in one go or was
 resumed, on one process, on ``jobs`` worker processes or on a Dask cluster.
+
+**The folder proves what it holds** (:mod:`~coordlearn.experiment.manifest`).  Each write is
+one atomic swap of the whole set with its ``MANIFEST.csv`` (every file's SHA-256 and rows),
+so a cell's runs and degrees land together or not at all; a resume or a ``reuse`` refuses a
+folder whose files do not match it, with one line naming the file and the command that
+rebuilds it (``--repair``: drop what does not match, run it again).  **Limits come before
+work**: the grid's size (:data:`~coordlearn.experiment.grid_file.MAX_READINGS` and its
+neighbours) when the file is read, and :func:`check_limits` (``run``'s memory estimate for
+the runs in progress, plus what the sweep keeps) before the folder is touched; no more
+workers start than there are batches of runs.
 """
 
 from __future__ import annotations
