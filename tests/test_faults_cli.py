@@ -295,12 +295,14 @@ def test_two_commands_at_once(tmp_path):
 # of a real domain is reliably long (literal HG IL, once hours, now learns in seconds), and
 # a run of billions of episodes would need gigabytes for its curves.
 READY_RUN = """
-import signal, sys
+import os, signal, sys
 from coordlearn import cli
 from coordlearn.experiment import protocol
 real = protocol.execute
 def announced(task):
-    print("worker-running", flush=True)
+    # one write of a whole line (atomic on a pipe): with print, two workers starting at once
+    # once wrote "worker-runningworker-running" and the handshake missed a worker
+    os.write(1, b"worker-running\\n")
     while True:
         real(task)
 protocol.execute = announced
@@ -389,7 +391,7 @@ def _read_until(child: subprocess.Popen[str], line: str, count: int) -> list[str
     threading.Thread(target=read, daemon=True).start()
     deadline = time.monotonic() + HANDSHAKE_LIMIT
     lines: list[str] = []
-    while lines.count(line) < count:
+    while sum(seen.count(line) for seen in lines) < count:
         try:
             text = got.get(timeout=max(deadline - time.monotonic(), 0.01))
         except queue.Empty:
@@ -398,7 +400,7 @@ def _read_until(child: subprocess.Popen[str], line: str, count: int) -> list[str
             ) from None
         assert text is not None, f"the command ended before its runs started; read {lines}"
         lines.append(text.strip())
-        if lines.count(line) == count:
+        if sum(seen.count(line) for seen in lines) >= count:
             enough.set()
     return lines
 

@@ -42,6 +42,7 @@ RESULT_FILES = (
     "independent_degrees.csv",
     "trajectories.csv",
     "transitions.csv",
+    "MANIFEST.csv",  # the SHA-256 and rows of the others (coordlearn.experiment.manifest)
 )
 
 
@@ -114,7 +115,7 @@ def writer_lock(target: Path) -> Iterator[None]:
         os.close(fd)
 
 
-def _exchange(a: Path, b: Path) -> bool:
+def exchange(a: Path, b: Path) -> bool:
     """Swap two folders atomically (Linux ``renameat2(RENAME_EXCHANGE)``); False if the
     system or file system cannot."""
     try:
@@ -197,7 +198,7 @@ class ResultFolder:
         try:
             if not self.target.exists():
                 self.tmp.rename(self.target)
-            elif _exchange(self.tmp, self.target):
+            elif exchange(self.tmp, self.target):
                 shutil.rmtree(self.tmp)  # now holds the old set
             else:
                 old = self.target.parent / f".{self.target.name}.old-{os.getpid()}"
