@@ -177,3 +177,39 @@ def test_the_shared_tables_of_chapters_6_and_7():
     assert set(agree["reward"]) <= {f"{k} of 3" for k in range(4)}
     assert "PTG" in tables.departures(IDENTIFIED, maps_only=True)
     assert "PTG" not in tables.departures(IDENTIFIED, ("HG",))
+
+
+def test_side_by_side_of_each_measure_and_of_a_reading_without_the_row():
+    ours = paper_tables().copy()
+    hg = ours["domain"] == "HG"
+    ours.loc[hg & (ours["approach"] == "CL1"), "collision_fraction"] = 0.5
+    ours.loc[hg & (ours["approach"] == "CL1"), "collision_ci95"] = float("nan")
+    # a reading that lacks HG's IDL row but has HG's other rows and other maps' IDL rows
+    partial = ours[~(hg & (ours["approach"] == "IDL"))]
+    table = side_by_side({"ours": ours, "partial": partial}, ("HG",), "collision_fraction")
+    assert table.columns.tolist() == ["domain", "approach", "paper", "ours", "partial"]
+    assert table["approach"].tolist() == ["IL", "CL1", "CL2", "IDL", "JSAL"]
+    row = table.set_index("approach")
+    assert row.loc["IL"].tolist() == ["HG", "0.65 ± 0.01", "0.65 ± 0.01", "0.65 ± 0.01"]
+    assert row.loc["CL1", "ours"] == "0.50"  # no interval: the value alone
+    assert row.loc["IDL", "partial"] == "n/a" and row.loc["JSAL", "partial"] != "n/a"
+    steps = side_by_side({}, ("HG", "TTG"), "steps").set_index(["domain", "approach"])
+    assert steps.loc[("HG", "IL"), "paper"] == "12.50 ± 0.17" and len(steps) == 10
+    counts = side_by_side({}, ("HG",), "states").set_index("approach")["paper"]
+    assert counts.to_dict() == {
+        "IL": "21",
+        "CL1": "22.50",
+        "CL2": "52.50",
+        "IDL": counts["IDL"],
+        "JSAL": "441",
+    }
+    missing = paper_tables().assign(reward=float("nan"), states=float("nan"))
+    assert side_by_side({"m": missing}, ("HG",), "reward")["m"].tolist() == ["n/a"] * 5
+    assert side_by_side({"m": missing}, ("HG",), "states")["m"].tolist() == ["n/a"] * 5
+
+
+def test_a_threshold_names_the_rules_it_knows():
+    from coordlearn.paper.compare import Threshold
+
+    with pytest.raises(ValueError, match=r"^rule must be one of >, >=, <, <=, got '=='$"):
+        Threshold(1.0, "==")

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment.reporting import paper_tables
@@ -96,3 +97,114 @@ def test_a_reading_missing_a_cell_is_not_scored():
     partial = reading("partial").iloc[1:]
     table = mv.scores(mv.misfits(pd.concat([reading("whole"), partial])))
     assert table["reading_id"].tolist() == ["whole"]
+
+
+SPEARMAN = pd.DataFrame(
+    {
+        "reading_id": [f"r{i}" for i in range(5)],
+        "mean_z": [1.0, 2.0, 3.0, 4.0, 5.0],
+        "pooled_z": [2.0, 1.0, 3.0, 5.0, 4.0],
+        "worst_row": [5.0, 4.0, 3.0, 2.0, 1.0],
+    }
+)
+for _key in ("mean_z", "pooled_z", "worst_row"):
+    SPEARMAN[f"rank_{_key}"] = SPEARMAN[_key].rank(method="min").astype(int)
+
+
+def test_rank_agreement_over_the_readings_in_either_top_by_hand():
+    keys = ["mean_z", "pooled_z", "worst_row"]
+    two = mv.rank_agreement(SPEARMAN, top=2)
+    assert two.index.tolist() == keys and two.columns.tolist() == keys
+    assert np.diag(two.to_numpy()).tolist() == [1.0, 1.0, 1.0]
+    # mean_z and pooled_z: both tops are r0, r1; two readings give no correlation
+    assert math.isnan(two.loc["mean_z", "pooled_z"])
+    # mean_z's top r0, r1 and worst_row's r3, r4: 1, 2, 4, 5 against 5, 4, 2, 1
+    assert two.loc["mean_z", "worst_row"] == pytest.approx(-1.0)
+    # pooled_z's r1, r0 and worst_row's r4, r3: ranks 2, 1, 4, 3 and 4, 3, 2, 1, so
+    # d = -2, -2, 2, 2 and rho = 1 - 6 * 16 / (4 * 15) = -0.6
+    assert two.loc["pooled_z", "worst_row"] == pytest.approx(-0.6)
+    assert two.loc["worst_row", "pooled_z"] == pytest.approx(-0.6)
+    # the top three of mean_z and pooled_z are r0, r1, r2: 1, 2, 3 against 2, 1, 3, rho 0.5
+    assert mv.rank_agreement(SPEARMAN, top=3).loc["mean_z", "pooled_z"] == pytest.approx(0.5)
+
+
+def test_rank_agreement_takes_the_top_20_by_default():
+    rng = np.random.default_rng(3)
+    n = 30
+    table = pd.DataFrame({"reading_id": [f"r{i}" for i in range(n)]})
+    for key in ("mean_z", "pooled_z", "worst_row"):
+        table[key] = rng.permutation(n).astype(float) + 1.0
+        table[f"rank_{key}"] = table[key].astype(int)
+    got = mv.rank_agreement(table)
+    grows = []
+    for a, b in (("mean_z", "pooled_z"), ("mean_z", "worst_row"), ("pooled_z", "worst_row")):
+        best = table[(table[f"rank_{a}"] <= 20) | (table[f"rank_{b}"] <= 20)]
+        expected = stats.spearmanr(best[a], best[b]).statistic
+        assert got.loc[a, b] == pytest.approx(expected)
+        other = table[(table[f"rank_{a}"] <= 21) | (table[f"rank_{b}"] <= 21)]
+        grows.append(len(other) > len(best))
+    assert any(grows)  # a top of 21 would take other readings
+
+
+MAX_Z = mv.Objective("max_z", "the largest misfit", lambda m: float(m["z"].max()))
+
+
+def test_cross_validation_reports_both_halves_and_takes_any_objective():
+    small_good = reading("small_good", 0.0)
+    small_good.loc[small_good["domain"].isin(mv.LARGE_DOMAINS), "reward"] += 5.0
+    misfit = mv.misfits(pd.concat([small_good, reading("even", 1.0), reading("far", 9.0)]))
+    cv = mv.cross_validate(misfit)
+    assert cv.columns.tolist() == [
+        "objective",
+        "chosen on",
+        "judged on",
+        "reading_id",
+        "score there",
+        "rank there",
+        "best there",
+        "readings",
+    ]
+    assert cv["judged on"].tolist() == ["large"] * 3 + ["small"] * 3
+    assert (cv["readings"] == 3).all()
+    row = cv.set_index(["objective", "chosen on"]).loc[("mean_z", "small")]
+    large = mv.scores(misfit, mv.LARGE_DOMAINS).set_index("reading_id")
+    assert row["score there"] == large.loc["small_good", "mean_z"] > 1.0
+    assert row["best there"] == pytest.approx(1.0)  # even, one interval off everywhere
+    assert row["rank there"] == 2
+    small = cv.set_index(["objective", "chosen on"]).loc[("mean_z", "large")]
+    assert small["reading_id"] == "even" and small["score there"] == pytest.approx(1.0)
+    assert small["best there"] == 0.0 and small["rank there"] == 2
+    # an objective of one's own: the largest misfit
+    own = mv.cross_validate(misfit, (MAX_Z,))
+    assert own["objective"].tolist() == ["max_z", "max_z"]
+    assert own["reading_id"].tolist() == ["small_good", "even"]
+    assert own["best there"].tolist() == pytest.approx([1.0, 0.0])
+
+
+def test_noise_and_plausible_set_under_an_objective_of_ones_own():
+    first = mv.scores(
+        mv.misfits(pd.concat([reading("a", 0.0), reading("b", 0.5)])), objectives=(MAX_Z,)
+    )
+    second = mv.scores(mv.misfits(reading("a", 0.25)), objectives=(MAX_Z,))
+    assert mv.score_noise(first, second, (MAX_Z,)) == pytest.approx({"max_z": 0.25})
+    changes = mv.score_changes(first, second, (MAX_Z,))
+    assert changes["max_z_change"].tolist() == pytest.approx([0.25])
+    with pytest.raises(ValueError, match=r"^no reading was scored under both seeds$"):
+        mv.score_changes(first, second.assign(reading_id="x"))
+
+
+def test_the_plausible_set_is_sorted_by_the_first_objective():
+    table = pd.DataFrame(
+        {"reading_id": ["x", "y", "z"], "mean_z": [2.0, 1.0, 9.0], "pooled_z": [1.0, 2.0, 1.0]}
+    )
+    two = mv.OBJECTIVES[:2]
+    kept = mv.plausible(table, {"mean_z": 1.0, "pooled_z": 1.0}, two)
+    assert kept["reading_id"].tolist() == ["y", "x"]
+    assert kept.columns.tolist() == ["reading_id", "mean_z", "pooled_z"]
+    assert kept.index.tolist() == [0, 1]
+    # exactly the noise away from the best is still within it
+    at = mv.plausible(table, {"mean_z": 8.0, "pooled_z": 0.0}, two)
+    assert at["reading_id"].tolist() == ["x", "z"]
+    assert mv.plausible(table, {"mean_z": 7.9, "pooled_z": 0.0}, two)["reading_id"].tolist() == [
+        "x"
+    ]

@@ -223,3 +223,66 @@ def test_the_noise_table_counts_the_readings_within_the_noise_of_the_best():
     t = robustness.noise_table(noise, scores).set_index("objective")
     assert t["within"].to_dict() == {"mean_z": 2, "pooled_z": 2, "worst_row": 2}
     assert t.loc["worst_row", "best"] == 5.0 and t.loc["mean_z", "noise"] == 0.5
+
+
+def test_flips_when_the_base_reading_fails_and_several_changes_flip_it():
+    verdicts = VERDICTS.assign(holds=[False, True, True, False, False, False, False, True])
+    f = rc.flips(verdicts, READINGS, "base").set_index("claim")
+    assert f.columns.tolist() == ["at base", "flipped by", "of", "changes that flip it"]
+    assert f.loc["idl_beats_il"].tolist() == ["fails", 2, 3, "step_cap=250; step_cap=500"]
+    assert f.loc["step_order"].tolist() == ["fails", 1, 3, "tie_break=first"]
+    assert f.index.tolist() == ["idl_beats_il", "step_order"]  # claims without rows left out
+
+
+def test_the_setting_of_a_sweeps_reading():
+    r = get_reading("identified")
+    readings = pd.DataFrame([{"reading_id": "x1", "name": "mine", **r.fields()}])
+    got = rc.setting(readings, "x1")
+    assert got.name == "mine" and got.fields() == r.fields()
+    assert reading_id(got) == reading_id(r)
+
+
+def test_table_ranges_in_the_summarys_order_skip_rows_the_paper_lacks(monkeypatch):
+    paper = compare.paper_tables()
+    ours = paper.drop(columns="table").assign(reading_id="r")
+    extra = ours.iloc[:1].assign(domain="NOWHERE")
+    ranges = rc.table_ranges(pd.concat([extra, ours]), ["r"], ("reward", "collision_fraction"))
+    assert ranges.columns.tolist() == [
+        "domain",
+        "approach",
+        "column",
+        "paper",
+        "low",
+        "high",
+        "inside",
+    ]
+    assert len(ranges) == 90 and ranges["inside"].all()
+    assert ranges[["domain", "approach", "column"]].iloc[:3].values.tolist() == [
+        ["HG", "IL", "reward"],
+        ["HG", "IL", "collision_fraction"],
+        ["HG", "CL1", "reward"],
+    ]
+    # collisions within the paper's half-width (0.01 on HG IL) are inside; beyond, not
+    near = ours.copy()
+    hg_il = (near["domain"] == "HG") & (near["approach"] == "IL")
+    near.loc[hg_il, "collision_fraction"] += 0.009
+    near.loc[hg_il, "reward"] -= 0.18  # within 0.19
+    r = rc.table_ranges(near, ["r"], ("collision_fraction", "reward", "states"))
+    got = r[(r["domain"] == "HG") & (r["approach"] == "IL")].set_index("column")
+    assert got["inside"].to_dict() == {"collision_fraction": True, "reward": True, "states": True}
+    near.loc[hg_il, "collision_fraction"] += 0.002
+    near.loc[hg_il, "reward"] -= 0.02
+    near.loc[hg_il, "states"] += 0.5  # no interval: any move is outside
+    r = rc.table_ranges(near, ["r"], ("collision_fraction", "reward", "states"))
+    got = r[(r["domain"] == "HG") & (r["approach"] == "IL")].set_index("column")
+    assert got["inside"].to_dict() == {
+        "collision_fraction": False,
+        "reward": False,
+        "states": False,
+    }
+    # a value the paper does not give (not a number) is no row; the next ones still are
+    holes = paper.copy()
+    holes.loc[0, "reward"] = float("nan")
+    monkeypatch.setattr(rc, "paper_tables", lambda: holes)
+    r = rc.table_ranges(ours, ["r"], ("reward", "steps"))
+    assert len(r) == 89 and r.iloc[0][["approach", "column"]].tolist() == ["IL", "steps"]
