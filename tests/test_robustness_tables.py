@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from matplotlib.colors import to_hex
+from matplotlib.layout_engine import ConstrainedLayoutEngine
 
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment.reporting import paper_tables
@@ -523,6 +524,9 @@ def test_a_specification_curve_draws_the_sorted_margins_and_the_departures():
     used = ["environment.step_cap", "blocked_cells.MIT", "robot_cells.CIT"]
     assert fig.get_size_inches().tolist() == pytest.approx([5.0, 2.4 + 0.19 * 3])
     top, bottom = fig.axes
+    assert isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine)
+    assert top.get_shared_x_axes().joined(top, bottom)
+    assert top.get_gridspec().get_height_ratios() == pytest.approx([2.4, 0.19 * 3])
     # sorted by margin, ties by name: c (0.5), e (0.5), d (2.0), base (3.0), f (9.0)
     dots = top.collections[0]
     assert dots.get_offsets().tolist() == [[0, 0.5], [1, 0.5], [2, 2.0], [3, 3.0], [4, 9.0]]
@@ -550,6 +554,12 @@ def test_the_specification_curves_are_one_figure_with_a_panel_per_claim():
     fig = rb.spec_curves(table, readings, base="base", width=6.0)
     subs = fig.subfigs
     assert len(subs) == 3
+    assert isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine)
+    assert [sub.axes[0].get_gridspec().get_height_ratios() for sub in subs] == [
+        pytest.approx([2.4, 0.19 * 3])
+    ] * 3
+    assert all(sub.axes[0].get_shared_x_axes().joined(*sub.axes) for sub in subs)
+    assert [sub.bbox_relative.height for sub in subs] == pytest.approx([1 / 3] * 3)
     titles = [sub.axes[0].get_title() for sub in subs]
     assert titles == [f"({k}) {m.claim}: {m.label}" for k, m in zip("abc", rc.MARGINS)]
     assert fig.get_size_inches().tolist() == pytest.approx([6.0, 3 * (2.4 + 0.35 + 0.19 * 3)])
