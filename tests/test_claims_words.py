@@ -174,3 +174,11 @@ def test_a_spanning_claim_checked_on_some_maps_only():
     ).check(e)
     ok, numbers = compare.check_on_maps("idl_q_share", e, ("HG", "CMU"))
     assert ok and numbers.startswith("largest share 1.0% (")
+
+
+def test_side_by_side_goes_on_to_the_next_reading_after_a_missing_row():
+    ours = compare.paper_tables()
+    partial = ours[~((ours["domain"] == "HG") & (ours["approach"] == "IDL"))]
+    table = compare.side_by_side({"partial": partial, "ours": ours}, ("HG",), "reward")
+    idl = table.set_index("approach").loc["IDL"]
+    assert idl["partial"] == "n/a" and idl["ours"] == idl["paper"] != "n/a"

@@ -99,3 +99,88 @@ def test_the_score_curves_marks_are_drawn_apart_from_the_other_readings():
     assert mark.get_marker() == "o" and mark.get_linestyle() == "None"
     (legend,) = fig.legends
     assert legend.legend_handles[0].get_marker() == "o"
+
+
+def test_shares_by_level_in_the_order_the_readings_give_them():
+    from coordlearn.paper import robust_claims as rc
+
+    verdicts = pd.DataFrame(
+        {
+            "reading_id": ["a", "b", "c"] * 2,
+            "claim": ["step_order"] * 3 + ["idl_beats_il"] * 3,
+            "holds": [True, False, False, True, True, False],
+        }
+    )
+    readings = pd.DataFrame(
+        {"reading_id": ["a", "b", "c"], "x.cap": [9, 1, 1], "x.tie": ["r", "f", "r"]}
+    )
+    got = rc.shares_by_level(verdicts, readings, ["x.cap", "x.tie"])
+    assert got.index.tolist() == list(range(8))
+    assert got.values.tolist() == [
+        ["step_order", "x.cap", "9", 1, 1.0],
+        ["step_order", "x.cap", "1", 2, 0.0],
+        ["idl_beats_il", "x.cap", "9", 1, 1.0],
+        ["idl_beats_il", "x.cap", "1", 2, 0.5],
+        ["step_order", "x.tie", "r", 2, 0.5],
+        ["step_order", "x.tie", "f", 1, 0.0],
+        ["idl_beats_il", "x.tie", "r", 2, 0.5],
+        ["idl_beats_il", "x.tie", "f", 1, 1.0],
+    ]
+    with pytest.raises(
+        KeyError, match="no margin for 'x'; the headline claims are idl_near_jsal, idl_beats_cl, "
+    ):
+        rc.get_margin("x")
+
+
+def _margins(readings: pd.DataFrame, claims: dict[str, list[float]]) -> pd.DataFrame:
+    from coordlearn.paper import robust_claims as rc
+
+    rows = []
+    for key, values in claims.items():
+        m = rc.get_margin(key)
+        for rid, name, v in zip(readings["reading_id"], readings["name"], values):
+            rows.append(
+                {"reading_id": rid, "name": name, "claim": key, "value": v, "holds": m.holds(v)}
+            )
+    return pd.DataFrame(rows)
+
+
+def test_a_specification_curve_keeps_a_row_of_room_without_departures():
+    from coordlearn.paper import robust_claims as rc
+
+    readings = pd.DataFrame(
+        {"reading_id": ["o", "c"], "name": ["base", "c"], "environment.step_cap": [1000, 1000]}
+    )
+    margin = rc.get_margin("idl_beats_cl")
+    table = _margins(readings, {"idl_beats_cl": [1.0, 2.0]})
+    fig = robustness.spec_curve(table, readings, margin, base="base", width=4.0)
+    assert fig.get_size_inches().tolist() == pytest.approx([4.0, 2.4 + 0.19])
+    readings["environment.step_cap"] = [1000, 500]
+    fig = robustness.spec_curve(table, readings, margin, base="base", width=4.0)
+    assert fig.get_size_inches().tolist() == pytest.approx([4.0, 2.4 + 0.19])
+    assert [t.get_text() for t in fig.axes[1].get_yticklabels()] == ["step_cap"]
+
+
+def test_the_specification_curves_panels_are_as_tall_as_their_departures():
+    readings = pd.DataFrame(
+        {
+            "reading_id": ["o", "c", "d"],
+            "name": ["base", "c", "d"],
+            "environment.step_cap": [1000, 500, 1000],
+            "baselines.tie_break": ["random", "random", "first"],
+            "environment.action_noise": [0, 0, 0],
+        }
+    )
+    table = _margins(readings, {"idl_near_jsal": [0.0, 1.0, 2.0], "idl_beats_cl": [1.0, 2.0, 3.0]})
+    # idl_beats_cl without d: only step_cap departs there
+    table = table[~((table["claim"] == "idl_beats_cl") & (table["reading_id"] == "d"))]
+    from coordlearn.paper import robust_claims as rc
+
+    fig = robustness.spec_curves(table, readings, "base", margins=rc.MARGINS[:2], width=5.0)
+    heights = [2.4 + 0.35 + 0.19 * 2, 2.4 + 0.35 + 0.19 * 1]
+    assert fig.get_size_inches().tolist() == pytest.approx([5.0, sum(heights)])
+    got = [sub.bbox_relative.height for sub in fig.subfigs]
+    assert got == pytest.approx([h / sum(heights) for h in heights])
+    first, second = (sub.axes[1] for sub in fig.subfigs)
+    assert [t.get_text() for t in first.get_yticklabels()] == ["step_cap", "tie_break"]
+    assert [t.get_text() for t in second.get_yticklabels()] == ["step_cap"]
