@@ -5,7 +5,9 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from coordlearn.paper import robustness
+from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.paper import compare, robustness
+from test_claims_thresholds import base_table, evidence, put
 
 
 def test_factor_effects_take_the_best_and_worst_change_per_open_point():
@@ -184,3 +186,104 @@ def test_the_specification_curves_panels_are_as_tall_as_their_departures():
     first, second = (sub.axes[1] for sub in fig.subfigs)
     assert [t.get_text() for t in first.get_yticklabels()] == ["step_cap", "tie_break"]
     assert [t.get_text() for t in second.get_yticklabels()] == ["step_cap"]
+
+
+# ....................................................................... the claims' words
+# Chapter 8's explanations on the constructed table of test_claims_thresholds.  They sit in
+# this file, not in test_claims_words.py, for mutmut's sake: mutmut re-tests every mutant of
+# the functions an edited test file covered, and test_claims_words.py covers all of
+# compare.py (an hour on two cores), this file only a few robustness functions.
+
+PAPER = compare.paper_tables()
+
+
+def explain(key: str, e) -> str:
+    return compare.get_claim(key).explain(e)
+
+
+def test_side_by_side_goes_on_to_the_next_reading_after_a_missing_row():
+    ours = compare.paper_tables()
+    partial = ours[~((ours["domain"] == "HG") & (ours["approach"] == "IDL"))]
+    table = compare.side_by_side({"partial": partial, "ours": ours}, ("HG",), "reward")
+    idl = table.set_index("approach").loc["IDL"]
+    assert idl["partial"] == "n/a" and idl["ours"] == idl["paper"] != "n/a"
+
+
+def test_why_idl_near_jsal_weighs_the_extra_collisions_against_the_gap():
+    assert explain("idl_near_jsal", evidence()) == (
+        "HG: within 1 (+0.00); TTG: within 1 (+0.00); TR: within 1 (+0.00)"
+    )
+    t = base_table()
+    for d, reward in (("HG", 13.0), ("TTG", 12.5), ("TR", 12.0)):
+        put(t, d, "IDL", "reward", reward)  # 3 below JSAL's 16, 15.5, 15
+    # HG: 1/32 more collisions than JSAL, 30 * 1/32 = 0.94 < 0.7 * 3; TTG: fewer collisions;
+    # TR: 0.0703125 more, 30 * 0.0703125 = 2.11 >= 2.1
+    put(t, "HG", "IDL", "collision_fraction", 0.5 + 2**-5)
+    put(t, "TR", "IDL", "collision_fraction", 0.5 + 2**-4 + 2**-7)
+    assert explain("idl_near_jsal", evidence(t)) == (
+        "HG: gap +3.00, extra collisions only +0.94: IDL's robots arrive less often; "
+        "TTG: gap +3.00, extra collisions only -7.50: IDL's robots arrive less often; "
+        "TR: gap +3.00, of which extra collisions +2.11"
+    )
+
+
+def test_why_idl_beats_cl_compares_with_the_better_cl_row():
+    t = base_table()
+    put(t, "HG", "CL1", "reward", 30.0)  # CL1, not CL2, is the better row on HG
+    put(t, "HG", "CL1", "collision_fraction", 0.125)
+    assert explain("idl_beats_cl", evidence(t)) == (
+        "HG: not collisions (0.250 vs 0.125) but fewer arrivals"
+    )
+
+
+def test_why_jsal_degrades_on_cmu_or_not():
+    t = base_table()
+    put(t, "CMU", "JSAL", "steps", 77.5)
+    put(t, "CMU", "IL", "steps", 33.0)
+    assert explain("jsal_degrades_cmu", evidence(t)) == (
+        "283,024 joint Q values are not learnt in 10,000 episodes: JSAL's Step 77.5 vs IL's 33.0"
+    )
+    put(t, "CMU", "IL", "reward", 9.0)
+    put(t, "CMU", "JSAL", "reward", 8.0)
+    assert explain("jsal_degrades_cmu", evidence(t)) == (
+        "JSAL learns CMU (8.00) and it is IL that fails (9.00: robots that seldom arrive)"
+    )
+    put(t, "CMU", "IL", "reward", 10.0)  # not below 10: IL does not fail
+    put(t, "CMU", "JSAL", "reward", 9.0)
+    assert explain("jsal_degrades_cmu", evidence(t)) == (
+        "JSAL learns CMU within 10,000 episodes (9.00)"
+    )
+
+
+def paper_value(d: str, a: str, col: str) -> float:
+    return float(PAPER.loc[(PAPER.domain == d) & (PAPER.approach == a), col].iloc[0])
+
+
+def test_why_the_step_order_holds_or_fails_and_jsals_step_against_the_papers():
+    ratio = [14.0 / paper_value(d, "JSAL", "steps") for d in SMALL_DOMAINS]
+    assert explain("step_order", evidence()) == (
+        "the order holds on HG, TTG and TR; "
+        f"our JSAL's Step is {min(ratio):.0%} to {max(ratio):.0%} of the paper's"
+    )
+    t = base_table()
+    put(t, "HG", "IDL", "steps", 9.0)  # below IL's 10
+    put(t, "TR", "JSAL", "steps", 12.0)  # equal to IDL's 12
+    ratio = [s / paper_value(d, "JSAL", "steps") for d, s in zip(SMALL_DOMAINS, (14, 14, 12))]
+    assert explain("step_order", evidence(t)) == (
+        "HG: IL's 10.0 ≥ IDL's 9.0; TR: JSAL's 12.0 ≤ IDL's 12.0; "
+        f"our JSAL's Step is {min(ratio):.0%} to {max(ratio):.0%} of the paper's"
+    )
+
+
+def test_why_il_does_well_on_the_large_maps_or_not():
+    assert explain("il_good_large", evidence()) == "IL above 15 on all four maps"
+    t = base_table()
+    put(t, "MIT", "IL", "reward", 14.0)
+    put(t, "MIT", "IL", "collision_fraction", 0.125)
+    put(t, "CMU", "IL", "reward", 3.0)
+    put(t, "CMU", "IL", "collision_fraction", 0.25)
+    assert explain("il_good_large", evidence(t)) == (
+        "MIT: IL reward 14.00 with collisions 0.125: not collisions but robots that seldom "
+        "reach their goals; CMU: IL reward 3.00 with collisions 0.250: not collisions but "
+        "robots that seldom reach their goals"
+    )
