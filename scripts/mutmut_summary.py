@@ -14,8 +14,12 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+# mutmut 3's exit codes (mutmut.stats.status_by_exit_code): a timeout counts as killed, an
+# interrupted check (2) as not checked; anything else (segfault, suspicious) is "other".
 KILLED = {1: "killed", 3: "killed", 36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout"}
+KILLED |= {255: "timeout"}
 SURVIVED = {0: "survived", 5: "no tests", 33: "no tests"}
+NOT_CHECKED = {None, 2}
 
 
 def main(folder: str = "mutants") -> int:
@@ -29,7 +33,7 @@ def main(folder: str = "mutants") -> int:
         codes = json.loads(meta.read_text())["exit_code_by_key"]
         c: Counter[str] = Counter()
         for key, code in codes.items():
-            if code is None:
+            if code in NOT_CHECKED:
                 c["not checked"] += 1
             elif code in KILLED:
                 c["killed"] += 1

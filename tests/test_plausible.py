@@ -86,6 +86,8 @@ LONG = "x" * 41  # longer than LABEL_WIDTH (40): a sample's name
 
 
 def _write(folder, rows: list[tuple[str, str, int, float]]) -> None:
+    """A screen's readings and summary; the summary names its screen (so that the same
+    reading's rows in two screens differ in that column only)."""
     folder.mkdir(parents=True, exist_ok=True)
     fields = get_reading("literal").fields()
     pd.DataFrame(
@@ -94,9 +96,8 @@ def _write(folder, rows: list[tuple[str, str, int, float]]) -> None:
             for rid, name, cap, _ in rows
         ]
     ).to_csv(folder / "readings.csv", index=False)
-    pd.concat([_baseline(rid, shift) for rid, _, _, shift in rows]).to_csv(
-        folder / "summary.csv", index=False
-    )
+    summary = pd.concat([_baseline(rid, shift) for rid, _, _, shift in rows])
+    summary.assign(screen=folder.name).to_csv(folder / "summary.csv", index=False)
 
 
 @pytest.fixture
@@ -207,3 +208,28 @@ def test_the_worst_rank_is_the_largest_rank_over_the_objectives():
     # by worst rank and then mean_z: a 1, b 3, d 5 (1.1), f 5 (3.0), c 5 (5.0), e 6
     assert strict == 1 and ids == ["a", "b", "d", "f", "c", "e"]
     assert pl.best_readings(SCORES) == ["a", "b", "d", "f", "c", "e"]  # the top 10: all
+
+
+def test_a_reading_in_two_screens_keeps_its_first_label_and_rows(data):
+    _write(data / "screen-literal", [("b", "b", 250, 0.5), ("c", LONG, 300, 3.0)])
+    readings, summary = pl.pooled()
+    assert readings["reading_id"].tolist() == ["a", "b", "c"]
+    assert readings["label"].tolist() == ["NA", "b", "literal-002"]  # not sample-001 too
+    assert "index" not in readings and "index" not in summary
+    assert len(summary) == 3 * 18
+    assert set(summary.loc[summary["reading_id"] == "b", "screen"]) == {"screen-identified"}
+    table = pl.scored(readings, summary)
+    assert "index" not in table and table.index.tolist() == [0, 1, 2]
+
+
+def test_the_command_line_of_the_grid_files(data, capsys):
+    assert pl.main(["noise"]) == 0
+    assert capsys.readouterr().out == f"wrote {data / 'noise.toml'}\n"
+    with pytest.raises(SystemExit) as stop:
+        pl.main(["bogus"])
+    assert stop.value.code == 2
+    with pytest.raises(SystemExit):
+        pl.main(["--help"])
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m coordlearn.experiment.plausible [-h] {noise,set}")
+    assert "write the grid file of the noise sweep or of the plausible set" in out

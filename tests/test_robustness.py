@@ -287,3 +287,54 @@ def test_why_il_does_well_on_the_large_maps_or_not():
         "reach their goals; CMU: IL reward 3.00 with collisions 0.250: not collisions but "
         "robots that seldom reach their goals"
     )
+
+
+# ....................................................................... a sweep's verdicts
+
+
+def test_a_sweeps_files_keep_their_ids_and_names_as_text(tmp_path):
+    from coordlearn.experiment.readings import get_reading
+    from coordlearn.paper import robust_claims as rc
+
+    ids = ["007", "12"]  # ids that would read as numbers
+    fields = get_reading("identified").fields()
+    pd.DataFrame([{"reading_id": i, "name": n, **fields} for i, n in zip(ids, ["NA", "b"])]).to_csv(
+        tmp_path / "readings.csv", index=False
+    )
+    summary = pd.concat([base_table().assign(reading_id=i) for i in reversed(ids)])
+    summary.to_csv(tmp_path / "summary.csv", index=False)
+    readings, summary, degrees = rc.load_sweep(tmp_path)
+    assert readings["reading_id"].tolist() == ids and readings["name"].tolist() == ["NA", "b"]
+    assert degrees.empty and list(degrees.columns)[:2] == ["reading_id", "domain"]
+    assert rc.whole_readings(summary) == ["12", "007"]  # in the file's order
+    found = rc.evidence(readings, summary, pd.DataFrame())
+    assert list(found) == ["12", "007"]
+    e = found["007"]
+    assert e.reading == "007" and e.setting is not None and e.setting.name == "NA"
+    assert e.table.index.tolist() == list(range(45)) and "index" not in e.table
+    assert "reading_id" not in e.table and e.degrees.empty
+    xi = base_degrees_for("007")
+    with_xi = rc.evidence(readings, summary, xi)["007"]
+    assert with_xi.degrees.index.tolist() == list(range(len(xi) // 2))
+    assert "index" not in with_xi.degrees and "reading_id" not in with_xi.degrees
+    assert rc.evidence(readings, summary, xi)["12"].degrees.empty
+    # every claim's verdict under both readings, with the numbers behind it
+    v = rc.verdicts(found)
+    assert v.columns.tolist() == ["reading_id", "claim", "holds", "numbers"]
+    assert len(v) == 26 and v["holds"].dtype == bool
+    empty = rc.verdicts({})
+    assert empty.columns.tolist() == ["reading_id", "claim", "holds", "numbers"] and empty.empty
+    shares = rc.robust_shares(v)
+    assert shares["holds"].dtype == int and shares["readings"].tolist() == [2] * 13
+    # the margins are named by the reading's name, or by its id where it has none
+    m = rc.margins(found, {"12": "twelve"})
+    assert m["name"].tolist() == ["twelve"] * 3 + ["007"] * 3
+
+
+def base_degrees_for(rid: str) -> pd.DataFrame:
+    """Robot 1's degrees on HG as a sweep stores them: for reading ``rid`` and for another."""
+    from test_claims_thresholds import base_degrees
+
+    xi = base_degrees()
+    hg = xi[xi["domain"] == "HG"]
+    return pd.concat([hg.assign(reading_id=rid), hg.assign(reading_id="other")])
