@@ -338,3 +338,38 @@ def base_degrees_for(rid: str) -> pd.DataFrame:
     xi = base_degrees()
     hg = xi[xi["domain"] == "HG"]
     return pd.concat([hg.assign(reading_id=rid), hg.assign(reading_id="other")])
+
+
+def test_why_idl_collides_less_and_needs_fewer_q_values_names_the_cl_row():
+    t = base_table()
+    put(t, "HG", "CL2", "collision_fraction", 0.125)  # CL2, not CL1, collides least on HG
+    assert explain("idl_fewer_collisions", evidence(t)) == "HG: CL2 0.125 < IDL 0.250"
+    for d in ("TTG", "TR"):
+        put(t, d, "CL2", "q_values", 500.0)  # CL1 keeps 1000
+        put(t, d, "IDL", "q_values", 800.0)
+    cells = {d: compare.load_domain(d).n_cells for d in ("TTG", "TR")}
+    assert explain("idl_q_below_cl", evidence(t)) == (
+        "IDL adds a Q_c row at every first perception: "
+        f"TTG: {100 - cells['TTG']:.1f} joint states per robot; "
+        f"TR: {100 - cells['TR']:.1f} joint states per robot"
+    )
+
+
+def test_evaluate_claims_on_the_papers_table_and_a_reading_without_degrees(monkeypatch):
+    with pytest.raises(KeyError, match=r"^\"no claim 'x'; the claims are idl_beats_il, "):
+        compare.get_claim("x")
+    table = compare.evaluate_claims({"x": base_table()}, {}).set_index("criterion")
+    figure = [c.criterion for c in compare.CLAIMS if c.needs_degrees]
+    assert table.loc[figure, "paper"].tolist() == ["(figure, not public)"] * 2
+    assert table.loc[figure, "paper_numbers"].tolist() == ["", ""]
+    assert table.loc[figure, "x"].tolist() == ["fails"] * 2
+    assert table.loc[figure, "x_numbers"].tolist() == ["no IDL degrees"] * 2
+    # a paper's table on which one claim fails
+    paper = base_table()
+    put(paper, "CMU", "JSAL", "reward", 17.5)  # IL's 18 minus 0.5: no degradation
+    monkeypatch.setattr(compare, "paper_tables", lambda: paper)
+    table = compare.evaluate_claims({}, {}).set_index("claim")
+    cmu = compare.get_claim("jsal_degrades_cmu").text
+    assert table.loc[cmu, "paper"] == "fails"
+    assert table.loc[cmu, "paper_numbers"] == "JSAL 17.50 vs IL 18.00"
+    assert (table["paper"] == "holds").sum() == 10
