@@ -10,6 +10,7 @@ cases are in ``tests/test_faults_maps.py``.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import queue
@@ -351,6 +352,9 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
         # process that inherits that keeps ignoring it (so would this child, if pytest ran
         # in the background)
         preexec_fn=_default_interrupts,
+        # its own process group, so that a failing test can stop the workers too (a worker of
+        # this child repeats its run forever, and once outlived a failed test by 20 minutes)
+        start_new_session=True,
     )
     try:
         # the handshake instead of a sleep: wait until the handler is installed and every
@@ -361,9 +365,9 @@ def test_ctrl_c_returns_within_a_second(tmp_path, jobs):
         child.send_signal(signal.SIGINT)
         _, err = child.communicate(timeout=120)
     finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(child.pid, signal.SIGKILL)  # the child and any worker left behind
+        child.wait()
     elapsed = time.monotonic() - start
     assert child.returncode == 130, err
     assert elapsed < CTRL_C_LIMIT, f"took {elapsed:.1f} s to stop"
