@@ -281,6 +281,25 @@ def draw_domain(
 MIN_LABEL_SIZE = 9.0
 
 
+def _frame(
+    ax: Axes, r: int, c: int, inset: float, mark: tuple[str, str, str], width: float
+) -> None:
+    """Frame cell (r, c) ``inset`` inside its edges in a mark's colour and line style."""
+    _, color, style = mark
+    ax.add_patch(
+        Rectangle(
+            (c + inset, r + inset),
+            1 - 2 * inset,
+            1 - 2 * inset,
+            fill=False,
+            edgecolor=color,
+            linestyle=style,
+            linewidth=width,
+            zorder=7,
+        )
+    )
+
+
 def _robot_marks(domain: Domain) -> dict[int, list[tuple[str, str, str]]]:
     """Per marked cell, its marks in drawing order as (label, colour, line style): each
     robot's start (R1, R2; solid) and goal (G1, G2, or one black G when the goal is shared;
@@ -307,20 +326,8 @@ def _robot_callouts(ax: Axes, domain: Domain) -> bool:
     room = max(6, domain.width // 4)  # cells between two labels on one side
     for s, items in marks.items():
         r, c = (int(x) for x in domain.coords[s])
-        for i, (_, color, style) in enumerate(items):
-            inset = 0.04 + 0.14 * i
-            ax.add_patch(
-                Rectangle(
-                    (c + inset, r + inset),
-                    1 - 2 * inset,
-                    1 - 2 * inset,
-                    fill=False,
-                    edgecolor=color,
-                    linestyle=style,
-                    linewidth=1.8,
-                    zorder=7,
-                )
-            )
+        for i, mark in enumerate(items):
+            _frame(ax, r, c, 0.04 + 0.14 * i, mark, 1.8)
         above = r < domain.height / 2
         if any(abs(c - x) < room for x in placed[above]):
             above = not above  # the nearer side is taken: the other one
@@ -419,19 +426,7 @@ def mark_robot_cells(ax: Axes, domain: Domain, label_size: float | None = None) 
     for s, items in marks.items():
         r, c = domain.coords[s]
         for i, (text, color, style) in enumerate(items):
-            inset = 0.06 + 0.08 * i
-            ax.add_patch(
-                Rectangle(
-                    (c + inset, r + inset),
-                    1 - 2 * inset,
-                    1 - 2 * inset,
-                    fill=False,
-                    edgecolor=color,
-                    linestyle=style,
-                    linewidth=1.6,
-                    zorder=7,
-                )
-            )
+            _frame(ax, r, c, 0.06 + 0.08 * i, (text, color, style), 1.6)
             ax.text(
                 c + 0.1 + 0.42 * i,
                 r + 0.1,
