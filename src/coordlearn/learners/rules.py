@@ -20,8 +20,6 @@ UPDATE_TERMINAL, UPDATE_START, UPDATE_NEXT = (
 
 #: Bootstrap codes returned by :func:`bootstrap_cell`.
 TERMINAL = -1
-
-
 NO_UPDATE = -2
 
 
@@ -48,7 +46,8 @@ def bootstrap(collided, reached, nxt, start, k):
 
 @helper
 def bootstrap_cell(i, collided, s, starts, k):
-    """:func:`bootstrap` for robot i on the :class:`StepArrays` ``s``."""
+    """:func:`bootstrap` for robot i on the
+    :class:`~coordlearn.env.dynamics.StepArrays` ``s``."""
     return bootstrap(collided, s.reached[i], s.nxt[i], starts[i], k)
 
 
@@ -124,7 +123,7 @@ def joint_bootstrap_pair(collided, g0, g1, on0, on1, n0, n1, starts, n_cells, k)
 
 @helper
 def joint_bootstrap(collided, s, starts, n_cells, k):
-    """:func:`joint_bootstrap_pair` on the :class:`StepArrays` ``s``."""
+    """:func:`joint_bootstrap_pair` on the :class:`~coordlearn.env.dynamics.StepArrays` ``s``."""
     return joint_bootstrap_pair(
         collided,
         s.reached[0],
