@@ -10,11 +10,11 @@ import pytest
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment import plausible as pl
 from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.manifest import write_manifest
 from coordlearn.experiment.readings import get_reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.experiment.run_keys import reading_id
 from coordlearn.learners import approach_names
-from fake_sweeps import certify
 
 PAPER = paper_tables()
 NAMED = ("screen-identified", "screen-literal")  # committed complete
@@ -99,7 +99,7 @@ def _write(folder, rows: list[tuple[str, str, int, float]]) -> None:
     ).to_csv(folder / "readings.csv", index=False)
     summary = pd.concat([_baseline(rid, shift) for rid, _, _, shift in rows])
     summary.assign(screen=folder.name).to_csv(folder / "summary.csv", index=False)
-    certify(folder)  # a sweep's folder proves what it holds (readers verify it)
+    write_manifest(folder)  # a sweep's folder proves what it holds (readers verify it)
 
 
 @pytest.fixture

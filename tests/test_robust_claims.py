@@ -6,12 +6,12 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from coordlearn.experiment.manifest import write_manifest
 from coordlearn.experiment.readings import get_reading
 from coordlearn.experiment.run_keys import reading_id
 from coordlearn.paper import compare
 from coordlearn.paper import robust_claims as rc
 from coordlearn.paper.compare import CLAIMS
-from fake_sweeps import certify
 
 NAMES = ("literal", "identified")
 
@@ -38,7 +38,7 @@ def as_sweep(tmp_path_factory):
     summary.to_csv(folder / "summary.csv", index=False)
     degrees = pd.concat(degs)[["run_key", "robot", "cell", "independent_degree"]]
     degrees.to_csv(folder / "degrees.csv.gz", index=False)
-    certify(folder)  # a sweep's folder proves what it holds (readers verify it)
+    write_manifest(folder)  # a sweep's folder proves what it holds (readers verify it)
     return folder
 
 

@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.experiment.manifest import write_manifest
 from coordlearn.paper import compare, robustness
-from fake_sweeps import certify
 from test_claims_thresholds import base_table, evidence, put
 
 
@@ -304,7 +304,7 @@ def test_a_sweeps_files_keep_their_ids_and_names_as_text(tmp_path):
     )
     summary = pd.concat([base_table().assign(reading_id=i) for i in reversed(ids)])
     summary.to_csv(tmp_path / "summary.csv", index=False)
-    certify(tmp_path)
+    write_manifest(tmp_path)
     readings, summary, degrees = rc.load_sweep(tmp_path)
     assert readings["reading_id"].tolist() == ids and readings["name"].tolist() == ["NA", "b"]
     assert degrees.empty and list(degrees.columns)[:2] == ["reading_id", "domain"]

@@ -10,11 +10,11 @@ from matplotlib.colors import to_hex
 from matplotlib.layout_engine import ConstrainedLayoutEngine
 
 from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.manifest import write_manifest
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper import robust_claims as rc
 from coordlearn.paper import robustness as rb
 from coordlearn.paper.compare import CLAIMS
-from fake_sweeps import certify
 
 PAPER = paper_tables()
 BASE = PAPER[PAPER["approach"].isin(mv.BASELINES)].reset_index(drop=True)
@@ -38,7 +38,7 @@ def write_screen(folder, summary: pd.DataFrame, names: dict[str, str]) -> None:
     pd.DataFrame({"reading_id": list(names), "name": list(names.values())}).to_csv(
         folder / "readings.csv", index=False
     )
-    certify(folder)  # a sweep's folder proves what it holds (readers verify it)
+    write_manifest(folder)  # a sweep's folder proves what it holds (readers verify it)
 
 
 def verdict_table(holds: dict[str, list[bool]], ids: list[str]) -> pd.DataFrame:
@@ -186,7 +186,7 @@ def test_margin_summary_and_the_claims_of_a_sweep(tmp_path, monkeypatch):
     pd.DataFrame(rows).to_csv(folder / "readings.csv", index=False)
     summary = pd.concat(sums)
     summary.to_csv(folder / "summary.csv", index=False)
-    certify(folder)
+    write_manifest(folder)
     monkeypatch.setenv("COORDLEARN_DATA", str(tmp_path))
     got = rb.sweep_claims("two")
     ids = [reading_id(get_reading(n)) for n in ("literal", "identified")]

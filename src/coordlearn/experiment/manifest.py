@@ -429,22 +429,24 @@ def _swap(tmp: Path, real: Path) -> None:
         shutil.rmtree(old)
 
 
-def seal(folder: str | Path) -> Path:
-    """Certify ``folder``'s data files as they are: check their rows with the store's own
-    readers (one row per run key and run, finite numbers, whole cells, the columns), then
-    write its manifest.  For a folder written before manifests (the committed ones), never
-    to hide damage: a file whose rows fail is refused and nothing is written."""
-    from coordlearn.experiment.run_store import check_rows  # the store imports this module
-
-    folder = Path(folder)
+def _present(folder: Path) -> list[str]:
+    """The data files ``folder`` holds (ManifestError if it is no folder or holds none)."""
     if not folder.is_dir():
         raise ManifestError(f"{folder}: no such folder")
     present = [n for n in DATA_FILES if (folder / n).exists() or (folder / n).is_symlink()]
     if not present:
         raise ManifestError(f"{folder}: no data files to certify")
+    return present
+
+
+def write_manifest(folder: str | Path) -> Path:
+    """Write ``folder``'s manifest for its data files as they are, without checking their
+    rows (:func:`seal` checks them first; a test's hand-made folder without runs has none
+    to check)."""
+    folder = Path(folder)
+    present = _present(folder)
     with _directory(folder) as fd:
         data = {n: _read(fd, folder, n, MAX_DATA_BYTES) for n in present}
-    check_rows(folder)
     entries = {n: entry(n, b) for n, b in data.items() if b is not None}
     path = folder / MANIFEST_FILE
     tmp = folder / f".{MANIFEST_FILE}.{uuid.uuid4().hex[:8]}.tmp"
@@ -455,6 +457,19 @@ def seal(folder: str | Path) -> Path:
         tmp.unlink(missing_ok=True)
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path
+
+
+def seal(folder: str | Path) -> Path:
+    """Certify ``folder``'s data files as they are: check their rows with the store's own
+    readers (one row per run key and run, finite numbers, whole cells, the columns), then
+    write its manifest.  For a folder written before manifests (the committed ones), never
+    to hide damage: a file whose rows fail is refused and nothing is written."""
+    from coordlearn.experiment.run_store import check_rows  # the store imports this module
+
+    folder = Path(folder)
+    _present(folder)
+    check_rows(folder)
+    return write_manifest(folder)
 
 
 def repair(folder: str | Path) -> list[str]:
