@@ -136,3 +136,36 @@ def test_no_module_uses_another_modules_private_names():
             ):
                 offenders.append(f"{name}:{node.lineno} uses {modules[node.value.id]}.{node.attr}")
     assert not offenders, offenders
+
+
+def _resolves(dotted: str) -> bool:
+    import importlib
+
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for name in parts[i:]:
+            if not hasattr(obj, name):
+                return False
+            obj = getattr(obj, name)
+        return True
+    return False
+
+
+def test_every_dotted_path_in_a_docstring_exists():
+    # a module moved or a name renamed leaves docstrings pointing nowhere (eight did)
+    import re
+
+    stale = []
+    for path in sorted(SRC.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+                for dotted in re.findall(
+                    r"\bcoordlearn(?:\.[A-Za-z_]\w*)+", ast.get_docstring(node) or ""
+                ):
+                    if not _resolves(dotted):
+                        stale.append(f"{path.relative_to(SRC)}:{node.lineno} {dotted}")
+    assert not stale, stale
