@@ -289,7 +289,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ---------------------------------------------------------------- the claims
     Mutation(
         "claim-near-strict",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'NEAR = Threshold(1.0, "<=")',
         'NEAR = Threshold(1.0, "<")',
         "|JSAL - IDL| <= 1 made strict",
@@ -297,7 +297,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-q-share-loosened",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/costs.py",
         'Q_SHARE = Threshold(0.05, "<")',
         'Q_SHARE = Threshold(0.06, "<")',
         "a loosened threshold: IDL may keep 6% of JSAL's Q values",
@@ -305,7 +305,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-cmu-gap",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'CMU_GAP = Threshold(5.0, ">")',
         'CMU_GAP = Threshold(4.0, ">")',
         "JSAL's degradation on CMU needs only 4 below IL",
@@ -313,7 +313,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-il-good-at-least",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'IL_GOOD = Threshold(15.0, ">")',
         'IL_GOOD = Threshold(15.0, ">=")',
         "IL's 15 allowed with equality",
@@ -321,7 +321,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-collisions-strict",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'FEWER_COLLISIONS = Threshold(0.0, ">=")',
         'FEWER_COLLISIONS = Threshold(0.0, ">")',
         "IDL must collide strictly less (the paper's <= made <)",
@@ -329,7 +329,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-step-order-one-side",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/costs.py",
         "gaps += [idl - il, js - idl]",
         "gaps += [idl - il]",
         "the ordering of steps loses its JSAL side",
@@ -337,7 +337,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-sign-of-rho",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'SIZE_TREND = Threshold(0.0, "<")',
         'SIZE_TREND = Threshold(0.0, "<=")',
         "the Spearman sign: a zero correlation would count as a decrease",
@@ -345,7 +345,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-suny-included",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/rewards.py",
         'NOT_SUNY = tuple(d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "SUNY")',
         'NOT_SUNY = tuple(d for d in SMALL_DOMAINS + LARGE_DOMAINS if d != "CMU")',
         "IDL > IL judged on SUNY and not on CMU",
@@ -353,7 +353,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-interval-least-other",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/costs.py",
         "leads.append(jsal - max(others))",
         "leads.append(jsal - min(others))",
         "JSAL's interval compared with the narrowest other, not the widest",
@@ -361,7 +361,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-no-tolerance",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/base.py",
         "TOLERANCE = 1e-9",
         "TOLERANCE = 0.0",
         "decimal equalities judged by their float rounding",
@@ -369,7 +369,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "claim-equality-holds-for-strict",
-        "src/coordlearn/paper/compare.py",
+        "src/coordlearn/paper/claims/base.py",
         'return self.rule in (">=", "<=")',
         "return True",
         "a margin at a strict threshold holds",

@@ -1,4 +1,4 @@
-"""Every claim of Section V at its threshold (``coordlearn.paper.compare.CLAIMS``): just above,
+"""Every claim of Section V at its threshold (``coordlearn.paper.claims.CLAIMS``): just above,
 at and just below each margin, from a constructed table on which every claim holds with room
 to spare; the robust-share verdicts at 0.9 and 0.1 exactly; robust shares over a subset of
 readings; and one threshold per claim, read alike by chapter 8 and by the multiverse.
@@ -19,9 +19,20 @@ import pytest
 
 from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.readings import get_reading
-from coordlearn.paper import compare, robustness
 from coordlearn.paper import robust_claims as rc
-from coordlearn.paper.compare import CLAIMS, Evidence, Threshold, conflict_cells, get_claim
+from coordlearn.paper import robustness
+from coordlearn.paper.claims import (
+    CLAIMS,
+    ORDER,
+    Evidence,
+    Threshold,
+    conflict_cells,
+    costs,
+    degrees,
+    evaluate_claims,
+    get_claim,
+    rewards,
+)
 
 APPROACHES = ("IL", "CL1", "CL2", "IDL", "JSAL")
 #: JSAL's Q values on the nine maps (16 N^2, the paper's Tables II and III): ascending.
@@ -252,6 +263,13 @@ EXPECTED = {
 }
 
 
+def test_every_claim_of_every_subject_has_one_place_in_the_order():
+    by_subject = [c.key for m in (rewards, costs, degrees) for c in m.CLAIMS]
+    assert len(by_subject) == len(set(by_subject)) == len(ORDER) == len(set(ORDER)) == 13
+    assert set(by_subject) == set(ORDER)
+    assert [c.key for c in CLAIMS] == list(ORDER)
+
+
 def test_every_claim_has_a_boundary_case_and_the_papers_rule():
     assert set(AT_MARGIN) == set(RULES) == {c.key for c in CLAIMS}
     for c in CLAIMS:
@@ -290,7 +308,7 @@ def test_each_claim_just_above_at_and_just_below_its_threshold(key, step):
         ok, numbers = claim.check(e)
         assert ok == expected, (key, m, claim.threshold, numbers)
         # chapter 8's table and the multiverse's verdict table say the same
-        row = compare.evaluate_claims({"identified": e.table}, {"identified": e.degrees})
+        row = evaluate_claims({"identified": e.table}, {"identified": e.degrees})
         assert (row.loc[row["claim"] == claim.text, "identified"].item() == "holds") == expected
         v = rc.verdicts({"r": e})
         assert v.loc[v["claim"] == key, "holds"].item() == expected

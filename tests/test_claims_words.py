@@ -1,5 +1,5 @@
 """The claims' explanations and numbers word for word (``Claim.explain``, ``Claim.numbers``,
-:func:`compare.check_on_maps`), on the constructed table of ``test_claims_thresholds`` on which
+:func:`claims.check_on_maps`), on the constructed table of ``test_claims_thresholds`` on which
 every claim holds with room to spare, and on copies of it moved so that one or two maps fail:
 which maps are named, the cause given for each, the numbers printed."""
 
@@ -8,10 +8,10 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS, load_domain
 from coordlearn.experiment.readings import get_reading
-from coordlearn.paper import compare
-from coordlearn.paper.compare import Evidence, conflict_cells, get_claim
+from coordlearn.experiment.reporting import paper_tables
+from coordlearn.paper.claims import Evidence, check_on_maps, conflict_cells, get_claim
 from test_claims_thresholds import (
     JSAL_Q,
     base_degrees,
@@ -23,7 +23,7 @@ from test_claims_thresholds import (
 
 # ....................................................................... the explanations' words
 
-PAPER = compare.paper_tables()
+PAPER = paper_tables()
 
 
 def explain(key: str, e: Evidence) -> str:
@@ -76,7 +76,7 @@ def test_why_jsal_size_asks_whether_the_trend_rests_on_cmu():
     why = explain("jsal_worse_when_larger", evidence(t))
     assert why.startswith("without CMU, rho = ") and why[19:24] in ("+0.00", "-0.00")
     assert why.endswith(": the trend rests mostly on the largest map")
-    assert compare._jsal_rho(evidence(t)) == pytest.approx(-0.3)
+    assert get_claim("jsal_worse_when_larger").margin(evidence(t)) == pytest.approx(-0.3)
 
 
 def test_why_jsal_unstable_and_the_joint_states_of_idl():
@@ -93,7 +93,7 @@ def test_why_jsal_unstable_and_the_joint_states_of_idl():
     t = base_table()
     put(t, "TTG", "IDL", "q_values", 2000.0)  # above CL's 1000
     put(t, "TTG", "IDL", "states", 130.0)
-    cells = compare.load_domain("TTG").n_cells
+    cells = load_domain("TTG").n_cells
     assert explain("idl_q_below_cl", evidence(t)) == (
         f"IDL adds a Q_c row at every first perception: TTG: {130.0 - cells:.1f} joint states"
         " per robot"
@@ -109,7 +109,7 @@ def test_why_jsal_unstable_and_the_joint_states_of_idl():
         - float(PAPER.loc[(PAPER.domain == d) & (PAPER.approach == "IL"), "states"].iloc[0])
         for d in DOMAIN_NAMES
     ]
-    ptg, cmu = (100.0 - compare.load_domain(d).n_cells for d in ("PTG", "CMU"))
+    ptg, cmu = (100.0 - load_domain(d).n_cells for d in ("PTG", "CMU"))
     assert explain("idl_q_share", evidence(t)) == (
         f"PTG: 10.0%, IDL holds {ptg:.1f} joint states per robot; "
         f"CMU: 20.0%, IDL holds {cmu:.1f} joint states per robot"
@@ -153,7 +153,7 @@ def test_why_the_dependence_claims_hold_in_words():
     # the margins read the same rows only
     assert get_claim("dependence_at_doorways").margin(evidence(degrees=noisy_degrees())) == 0.25
     assert get_claim("dependence_lower_tr").margin(evidence(degrees=noisy_degrees())) == (
-        pytest.approx(compare._tr_lead(evidence()))
+        pytest.approx(get_claim("dependence_lower_tr").margin(evidence()))
     )
 
 
@@ -161,16 +161,14 @@ def test_a_spanning_claim_checked_on_some_maps_only():
     t = base_table()
     put(t, "MIT", "IDL", "reward", 17.0)  # below IL's 18 on MIT only
     e = evidence(t)
-    assert compare.check_on_maps("idl_beats_il", e, SMALL_DOMAINS) == (
+    assert check_on_maps("idl_beats_il", e, SMALL_DOMAINS) == (
         True,
         "HG 16.00 vs 10.00; TTG 15.50 vs 10.00; TR 15.00 vs 10.00",
     )
-    ok, numbers = compare.check_on_maps("idl_beats_il", e, LARGE_DOMAINS)
+    ok, numbers = check_on_maps("idl_beats_il", e, LARGE_DOMAINS)
     assert not ok and numbers.startswith("ISR 19.00 vs 18.00; MIT 17.00 vs 18.00")
     assert "SUNY" not in numbers
     # a claim that does not span both tables is checked as it is
-    assert compare.check_on_maps("idl_near_jsal", e, LARGE_DOMAINS) == get_claim(
-        "idl_near_jsal"
-    ).check(e)
-    ok, numbers = compare.check_on_maps("idl_q_share", e, ("HG", "CMU"))
+    assert check_on_maps("idl_near_jsal", e, LARGE_DOMAINS) == get_claim("idl_near_jsal").check(e)
+    ok, numbers = check_on_maps("idl_q_share", e, ("HG", "CMU"))
     assert ok and numbers.startswith("largest share 1.0% (")

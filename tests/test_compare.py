@@ -7,15 +7,15 @@ import pytest
 
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper.compare import (
+from coordlearn.paper.claims import (
     CLAIMS,
     claim_counts,
     claims_report,
     conflict_cells,
     evaluate_claims,
     get_claim,
-    side_by_side,
 )
+from coordlearn.paper.compare import side_by_side
 
 
 def test_every_table_claim_holds_on_the_papers_own_numbers():
@@ -209,7 +209,7 @@ def test_side_by_side_of_each_measure_and_of_a_reading_without_the_row():
 
 
 def test_a_threshold_names_the_rules_it_knows():
-    from coordlearn.paper.compare import Threshold
+    from coordlearn.paper.claims import Threshold
 
     with pytest.raises(ValueError, match=r"^rule must be one of >, >=, <, <=, got '=='$"):
         Threshold(1.0, "==")

@@ -29,7 +29,7 @@ def test_the_list_covers_the_learners_and_the_claims():
     files = {m.file.split("/")[-1] for m in mc.MUTATIONS}
     learners = {"il.py", "jsal.py", "cl.py", "cl_regions.py", "idl.py", "traces.py", "rules.py"}
     assert learners | {"dynamics.py", "config.py"} <= files
-    assert {"compare.py", "robust_claims.py", "robustness.py"} <= files
+    assert {"rewards.py", "costs.py", "base.py", "robust_claims.py", "robustness.py"} <= files
     assert len({m.name for m in mc.MUTATIONS}) == len(mc.MUTATIONS)
 
 

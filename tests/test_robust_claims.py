@@ -8,10 +8,11 @@ import pytest
 
 from coordlearn.experiment.manifest import write_manifest
 from coordlearn.experiment.readings import get_reading
+from coordlearn.experiment.reporting import paper_tables
 from coordlearn.experiment.run_keys import reading_id
 from coordlearn.paper import compare
 from coordlearn.paper import robust_claims as rc
-from coordlearn.paper.compare import CLAIMS
+from coordlearn.paper.claims import CLAIMS, evaluate_claims
 
 NAMES = ("literal", "identified")
 
@@ -47,7 +48,7 @@ def test_a_sweeps_readings_get_chapter_8s_verdicts(as_sweep):
     found = rc.evidence(readings, summary, degrees)
     assert list(found) == [reading_id(get_reading(n)) for n in NAMES]
     table = rc.verdicts(found)
-    chapter_8 = compare.evaluate_claims(
+    chapter_8 = evaluate_claims(
         {n: compare.load_summary(n) for n in NAMES}, {n: compare.load_degrees(n) for n in NAMES}
     )
     for name in NAMES:
@@ -77,7 +78,7 @@ def test_table_ranges_count_the_paper_inside_our_range_or_its_interval(as_sweep)
     hg = ranges[(ranges["domain"] == "HG") & (ranges["approach"] == "IL")].iloc[0]
     ours = summary[(summary["domain"] == "HG") & (summary["approach"] == "IL")]["reward"]
     assert (hg["low"], hg["high"]) == (ours.min(), ours.max())
-    paper = compare.paper_tables()
+    paper = paper_tables()
     p = paper[(paper["domain"] == "HG") & (paper["approach"] == "IL")].iloc[0]
     inside = hg["low"] - p["reward_ci95"] <= p["reward"] <= hg["high"] + p["reward_ci95"]
     assert hg["inside"] == inside
@@ -245,7 +246,7 @@ def test_the_setting_of_a_sweeps_reading():
 
 
 def test_table_ranges_in_the_summarys_order_skip_rows_the_paper_lacks(monkeypatch):
-    paper = compare.paper_tables()
+    paper = paper_tables()
     ours = paper.drop(columns="table").assign(reading_id="r")
     extra = ours.iloc[:1].assign(domain="NOWHERE")
     ranges = rc.table_ranges(pd.concat([extra, ours]), ["r"], ("reward", "collision_fraction"))

@@ -5,9 +5,11 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.env.domains import SMALL_DOMAINS, load_domain
 from coordlearn.experiment.manifest import write_manifest
+from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper import compare, robustness
+from coordlearn.paper.claims import CLAIMS, evaluate_claims, get_claim
 from test_claims_thresholds import base_table, evidence, put
 
 
@@ -195,15 +197,15 @@ def test_the_specification_curves_panels_are_as_tall_as_their_departures():
 # the functions an edited test file covered, and test_claims_words.py covers all of
 # compare.py (an hour on two cores), this file only a few robustness functions.
 
-PAPER = compare.paper_tables()
+PAPER = paper_tables()
 
 
 def explain(key: str, e) -> str:
-    return compare.get_claim(key).explain(e)
+    return get_claim(key).explain(e)
 
 
 def test_side_by_side_goes_on_to_the_next_reading_after_a_missing_row():
-    ours = compare.paper_tables()
+    ours = paper_tables()
     partial = ours[~((ours["domain"] == "HG") & (ours["approach"] == "IDL"))]
     table = compare.side_by_side({"partial": partial, "ours": ours}, ("HG",), "reward")
     idl = table.set_index("approach").loc["IDL"]
@@ -349,7 +351,7 @@ def test_why_idl_collides_less_and_needs_fewer_q_values_names_the_cl_row():
     for d in ("TTG", "TR"):
         put(t, d, "CL2", "q_values", 500.0)  # CL1 keeps 1000
         put(t, d, "IDL", "q_values", 800.0)
-    cells = {d: compare.load_domain(d).n_cells for d in ("TTG", "TR")}
+    cells = {d: load_domain(d).n_cells for d in ("TTG", "TR")}
     assert explain("idl_q_below_cl", evidence(t)) == (
         "IDL adds a Q_c row at every first perception: "
         f"TTG: {100 - cells['TTG']:.1f} joint states per robot; "
@@ -359,9 +361,9 @@ def test_why_idl_collides_less_and_needs_fewer_q_values_names_the_cl_row():
 
 def test_evaluate_claims_on_the_papers_table_and_a_reading_without_degrees(monkeypatch):
     with pytest.raises(KeyError, match=r"^\"no claim 'x'; the claims are idl_beats_il, "):
-        compare.get_claim("x")
-    table = compare.evaluate_claims({"x": base_table()}, {}).set_index("criterion")
-    figure = [c.criterion for c in compare.CLAIMS if c.needs_degrees]
+        get_claim("x")
+    table = evaluate_claims({"x": base_table()}, {}).set_index("criterion")
+    figure = [c.criterion for c in CLAIMS if c.needs_degrees]
     assert table.loc[figure, "paper"].tolist() == ["(figure, not public)"] * 2
     assert table.loc[figure, "paper_numbers"].tolist() == ["", ""]
     assert table.loc[figure, "x"].tolist() == ["fails"] * 2
@@ -369,9 +371,9 @@ def test_evaluate_claims_on_the_papers_table_and_a_reading_without_degrees(monke
     # a paper's table on which one claim fails
     paper = base_table()
     put(paper, "CMU", "JSAL", "reward", 17.5)  # IL's 18 minus 0.5: no degradation
-    monkeypatch.setattr(compare, "paper_tables", lambda: paper)
-    table = compare.evaluate_claims({}, {}).set_index("claim")
-    cmu = compare.get_claim("jsal_degrades_cmu").text
+    monkeypatch.setattr("coordlearn.paper.claims.paper_tables", lambda: paper)
+    table = evaluate_claims({}, {}).set_index("claim")
+    cmu = get_claim("jsal_degrades_cmu").text
     assert table.loc[cmu, "paper"] == "fails"
     assert table.loc[cmu, "paper_numbers"] == "JSAL 17.50 vs IL 18.00"
     assert (table["paper"] == "holds").sum() == 10

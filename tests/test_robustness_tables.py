@@ -14,7 +14,7 @@ from coordlearn.experiment.manifest import write_manifest
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper import robust_claims as rc
 from coordlearn.paper import robustness as rb
-from coordlearn.paper.compare import CLAIMS
+from coordlearn.paper.claims import CLAIMS
 
 PAPER = paper_tables()
 BASE = PAPER[PAPER["approach"].isin(mv.BASELINES)].reset_index(drop=True)

@@ -9,8 +9,8 @@ import pytest
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper import compare, plotting, report, robustness, verdict
-from coordlearn.paper.compare import CLAIMS, Evidence
+from coordlearn.paper import plotting, report, robustness, verdict
+from coordlearn.paper.claims import CLAIMS, Evidence, evaluate_claims, get_claim
 
 PLAUSIBLE = robustness.sweep_dir("plausible")
 needs_plausible = pytest.mark.skipif(
@@ -105,8 +105,8 @@ def test_a_table_is_judged_by_the_claims_about_its_own_maps():
     # IDL above IL on the small maps only: "IDL outperforms IL" fails over all maps, but holds
     # for Table II (its maps) and fails for Table III
     summary = _summary(idl_small=+1.0, idl_large=-1.0)
-    claims = compare.evaluate_claims({"x": summary}, {})
-    text = compare.get_claim("idl_beats_il").text
+    claims = evaluate_claims({"x": summary}, {})
+    text = get_claim("idl_beats_il").text
     assert claims.set_index("claim").loc[text, "x"] == "fails"
     table = report.claim_verdicts(claims, "x", summary).set_index("artefact")
     assert text not in table.loc["Table II", "failing"]
@@ -137,11 +137,11 @@ def test_printed_orderings_hold_whatever_the_numbers():
     for d, (il, idl, js) in zip(SMALL_DOMAINS, [(49.0, 11.5, 12.3), (5, 5, 9), (1, 2, 3)]):
         for a, v in (("IL", il), ("IDL", idl), ("JSAL", js)):
             t.loc[(t["domain"] == d) & (t["approach"] == a), "steps"] = v
-    ok, numbers = compare.get_claim("step_order").check(Evidence(t, pd.DataFrame(), "x"))
+    ok, numbers = get_claim("step_order").check(Evidence(t, pd.DataFrame(), "x"))
     assert not ok
     assert not _false_orderings(numbers), numbers
     assert "49.0 > 11.5 < 12.3" in numbers and "5.0 = 5.0 < 9.0" in numbers
-    why = compare.get_claim("step_order").explain(Evidence(t, pd.DataFrame(), "x"))
+    why = get_claim("step_order").explain(Evidence(t, pd.DataFrame(), "x"))
     assert not _false_orderings(why), why
 
 

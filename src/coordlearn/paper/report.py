@@ -17,7 +17,7 @@ from coordlearn.env.domains import DOMAIN_NAMES, LARGE_DOMAINS, SMALL_DOMAINS, l
 from coordlearn.experiment import identify
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper.compare import cell_value
+from coordlearn.paper.claims import cell_value
 
 #: The study's candidates that switch the baselines to Q(lambda), and what each is compared
 #: with: the same reading with one-step Q-learning.
@@ -127,7 +127,7 @@ def fits(summary: pd.DataFrame, domains: tuple[str, ...], approaches: tuple[str,
     return count
 
 
-#: The claims of :data:`coordlearn.paper.compare.CLAIMS` that speak for each of the paper's
+#: The claims of :data:`coordlearn.paper.claims.CLAIMS` that speak for each of the paper's
 #: result tables and figures.
 ARTEFACT_CLAIMS: dict[str, tuple[str, ...]] = {
     "Table II": (
@@ -153,7 +153,7 @@ ARTEFACT_CLAIMS: dict[str, tuple[str, ...]] = {
 
 #: The maps each table is about: a claim that spans both tables (``IDL outperforms IL``) is
 #: judged, for one table, on that table's maps only
-#: (:func:`coordlearn.paper.compare.check_on_maps`).
+#: (:func:`coordlearn.paper.claims.check_on_maps`).
 ARTEFACT_MAPS: dict[str, tuple[str, ...]] = {
     "Table II": SMALL_DOMAINS,
     "Table III": LARGE_DOMAINS,
@@ -170,10 +170,10 @@ def claim_verdicts(
     claims: pd.DataFrame, reading: str = "identified", summary: pd.DataFrame | None = None
 ) -> pd.DataFrame:
     """Per result table and figure of :data:`ARTEFACT_CLAIMS`: how many of its claims hold
-    under ``reading`` (``claims``: a :func:`coordlearn.paper.compare.evaluate_claims` table),
+    under ``reading`` (``claims``: a :func:`coordlearn.paper.claims.evaluate_claims` table),
     the verdict, and the claims that fail.  With the reading's ``summary``, a claim that spans
     both tables is judged for each table on its own maps (:data:`ARTEFACT_MAPS`)."""
-    from coordlearn.paper.compare import SPANNING_CHECKS, Evidence, check_on_maps, get_claim
+    from coordlearn.paper.claims import SPANNING_CHECKS, Evidence, check_on_maps, get_claim
 
     by_text = claims.set_index("claim")
     rows = []
@@ -281,7 +281,7 @@ def verdicts(
 ) -> pd.DataFrame:
     """One verdict per figure and table of the paper under ``reading``: reproduced, partly,
     not reproduced, or (for the inputs) reconstructed, with the reason, computed from the
-    claims (``claims``: :func:`coordlearn.paper.compare.evaluate_claims`), the reading's
+    claims (``claims``: :func:`coordlearn.paper.claims.evaluate_claims`), the reading's
     ``summary`` and the Fig. 6 table of :func:`coordlearn.paper.figures.fig6`."""
     by_claim = claim_verdicts(claims, reading, summary)
     base, new = ("IL", "JSAL"), ("CL1", "CL2", "IDL")

@@ -2,7 +2,7 @@
 
 A sweep on all 45 cells of Tables II and III (``coordlearn sweep``, e.g.
 ``data/sweep/tables-identified.toml``) gives, per reading, a table shaped like the paper's and
-the independent degrees of IDL and CL.  Every claim of Section V (:data:`compare.CLAIMS`) is
+the independent degrees of IDL and CL.  Every claim of Section V (:data:`claims.CLAIMS`) is
 judged on each reading exactly as chapter 8 judges it on the two named readings; here the
 verdicts are counted:
 
@@ -35,7 +35,7 @@ from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.experiment.run_store import cell_degrees, read_summary
 from coordlearn.learners import approach_names
-from coordlearn.paper.compare import CLAIMS, Claim, Evidence, get_claim
+from coordlearn.paper.claims import CLAIMS, Claim, Evidence, get_claim
 
 #: The columns of Tables II and III that a reading's range is given for.
 TABLE_COLUMNS = ("reward", "collision_fraction", "steps", "states", "q_values")
@@ -191,7 +191,7 @@ def table_ranges(
 @dataclass(frozen=True)
 class Margin:
     """A headline claim as a number per reading: the claim's own margin and threshold
-    (:class:`compare.Claim`), so that a reading's margin and its verdict always agree."""
+    (:class:`claims.Claim`), so that a reading's margin and its verdict always agree."""
 
     source: Claim
 

@@ -187,8 +187,8 @@ def margin_summary(claims: SweepClaims) -> pd.DataFrame:
 
 
 def robust_share_column(claims: pd.DataFrame, sweep: str) -> pd.Series:
-    """For a table with one row per claim in :data:`compare.CLAIMS`' order (chapter 8's
-    :func:`compare.claims_report`), the share of a committed sweep's whole readings under
+    """For a table with one row per claim in :data:`claims.CLAIMS`' order (chapter 8's
+    :func:`claims.claims_report`), the share of a committed sweep's whole readings under
     which each claim holds, as text ("0.93")."""
     judged = sweep_claims(sweep)
     share = robust_claims.robust_shares(judged.verdicts).set_index("claim")["share"]

@@ -109,7 +109,7 @@ def agreement(summaries: dict[str, pd.DataFrame], domains: tuple[str, ...]) -> p
 
 def claims_long(claims: pd.DataFrame, readings: tuple[str, ...] = READING_NAMES) -> pd.DataFrame:
     """One row per claim and source (the paper's table, then each reading) of a
-    :func:`coordlearn.paper.compare.evaluate_claims` table."""
+    :func:`coordlearn.paper.claims.evaluate_claims` table."""
     rows = []
     for c in claims.to_dict("records"):
         for source in ("paper", *readings):

@@ -1,7 +1,7 @@
 """The verdict in one minute: each claim of Section V as the paper states it, its verdict
 across the plausible readings and the reason in plain words (the opening of chapter 8).
 
-The claims and their criteria are :data:`coordlearn.paper.compare.CLAIMS`; the verdicts
+The claims and their criteria are :data:`coordlearn.paper.claims.CLAIMS`; the verdicts
 across the multiverse's plausible set are :func:`coordlearn.paper.robustness.conclusion`.
 This module adds what a reader needs first: the paper's own sentence for each claim
 (:data:`SENTENCES`), and for each a number in plain words (:data:`MEASURES`) that says how far
@@ -19,7 +19,7 @@ from scipy import stats
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper.compare import CLAIMS, Evidence, cell_value, conflict_cells, q_shares
+from coordlearn.paper.claims import CLAIMS, Evidence, q_shares
 from coordlearn.paper.robustness import SweepClaims
 
 #: The paper's words behind each claim (Section V-B, shortened with "..."), and where.
@@ -82,15 +82,12 @@ class Measure:
 
 
 def _reward(e: Evidence, d: str, a: str) -> float:
-    return cell_value(e.table, d, a, "reward")
+    return e.value(d, a, "reward")
 
 
 def _dependence(e: Evidence, d: str) -> pd.Series:
-    xi = e.degrees
-    if xi.empty:
-        return pd.Series(dtype=float)
-    g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
-    return 1.0 - g.set_index("cell")["independent_degree"]
+    dep = e.dependence(d)
+    return pd.Series(dtype=float) if dep is None else dep
 
 
 def _idl_over_il(e: Evidence) -> float:
@@ -114,7 +111,7 @@ def _idl_over_cl(e: Evidence) -> float:
 
 def _extra_collisions(e: Evidence) -> float:
     def c(d: str, a: str) -> float:
-        return cell_value(e.table, d, a, "collision_fraction")
+        return e.value(d, a, "collision_fraction")
 
     return max(c(d, "IDL") - min(c(d, a) for a in ("IL", "CL1", "CL2")) for d in SMALL_DOMAINS)
 
@@ -125,26 +122,26 @@ def _il_over_jsal_cmu(e: Evidence) -> float:
 
 def _size_rank_correlation(e: Evidence) -> float:
     doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [cell_value(e.table, d, "JSAL", "q_values") for d in doms]
+    size = [e.value(d, "JSAL", "q_values") for d in doms]
     reward = [_reward(e, d, "JSAL") for d in doms]
     return float(stats.spearmanr(size, reward).statistic)
 
 
 def _largest_q_share(e: Evidence) -> float:
-    return max(q_shares(e.table).values())
+    return max(q_shares(e).values())
 
 
 def _idl_minus_cl_q(e: Evidence) -> float:
     return max(
-        cell_value(e.table, d, "IDL", "q_values")
-        - min(cell_value(e.table, d, "CL1", "q_values"), cell_value(e.table, d, "CL2", "q_values"))
+        e.value(d, "IDL", "q_values")
+        - min(e.value(d, "CL1", "q_values"), e.value(d, "CL2", "q_values"))
         for d in SMALL_DOMAINS
     )
 
 
 def _step_order_maps(e: Evidence) -> float:
     def s(d: str, a: str) -> float:
-        return cell_value(e.table, d, a, "steps")
+        return e.value(d, a, "steps")
 
     return float(sum(s(d, "IL") < s(d, "IDL") < s(d, "JSAL") for d in SMALL_DOMAINS))
 
@@ -152,9 +149,7 @@ def _step_order_maps(e: Evidence) -> float:
 def _jsal_widest_maps(e: Evidence) -> float:
     count = 0
     for d in SMALL_DOMAINS:
-        cis = {
-            a: cell_value(e.table, d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")
-        }
+        cis = {a: e.value(d, a, "steps_ci95") for a in ("IL", "CL1", "CL2", "IDL", "JSAL")}
         finite = {a: v for a, v in cis.items() if np.isfinite(v)}
         count += bool(finite) and max(finite, key=lambda a: finite[a]) == "JSAL"
     return float(count)
@@ -170,7 +165,7 @@ def _doorway_excess(e: Evidence) -> float:
         dep = _dependence(e, d)
         if dep.empty:
             return float("nan")
-        cells = conflict_cells(d, e.where)
+        cells = e.shared_cells(d)
         gaps.append(float(dep.loc[cells].mean() - dep.drop(index=cells).mean()))
     return min(gaps)
 
