@@ -15,11 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.env.domains import SMALL_DOMAINS
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.paper.claims import CLAIMS, Evidence, q_shares
+from coordlearn.paper.claims import CLAIMS, Evidence, get_claim
 from coordlearn.paper.robustness import SweepClaims
 
 #: The paper's words behind each claim (Section V-B, shortened with "..."), and where.
@@ -81,62 +80,15 @@ class Measure:
     fmt: str = "{:.2f}"
 
 
-def _reward(e: Evidence, d: str, a: str) -> float:
-    return e.value(d, a, "reward")
+def _margin(key: str, sign: float = 1.0) -> Callable[[Evidence], float]:
+    """The claim's own margin (the number its threshold judges), or minus it where the words
+    read the other way round ("IDL's collisions above the fewest" is minus the claim's lead)."""
+    margin = get_claim(key).margin
 
+    def value(e: Evidence) -> float:
+        return sign * float(margin(e))
 
-def _dependence(e: Evidence, d: str) -> pd.Series:
-    dep = e.dependence(d)
-    return pd.Series(dtype=float) if dep is None else dep
-
-
-def _idl_over_il(e: Evidence) -> float:
-    return min(
-        _reward(e, d, "IDL") - _reward(e, d, "IL")
-        for d in SMALL_DOMAINS + LARGE_DOMAINS
-        if d != "SUNY"
-    )
-
-
-def _jsal_over_idl(e: Evidence) -> float:
-    return max(abs(_reward(e, d, "JSAL") - _reward(e, d, "IDL")) for d in SMALL_DOMAINS)
-
-
-def _idl_over_cl(e: Evidence) -> float:
-    return min(
-        _reward(e, d, "IDL") - max(_reward(e, d, "CL1"), _reward(e, d, "CL2"))
-        for d in SMALL_DOMAINS
-    )
-
-
-def _extra_collisions(e: Evidence) -> float:
-    def c(d: str, a: str) -> float:
-        return e.value(d, a, "collision_fraction")
-
-    return max(c(d, "IDL") - min(c(d, a) for a in ("IL", "CL1", "CL2")) for d in SMALL_DOMAINS)
-
-
-def _il_over_jsal_cmu(e: Evidence) -> float:
-    return _reward(e, "CMU", "IL") - _reward(e, "CMU", "JSAL")
-
-
-def _size_rank_correlation(e: Evidence) -> float:
-    doms = SMALL_DOMAINS + LARGE_DOMAINS
-    size = [e.value(d, "JSAL", "q_values") for d in doms]
-    reward = [_reward(e, d, "JSAL") for d in doms]
-    return float(stats.spearmanr(size, reward).statistic)
-
-
-def _largest_q_share(e: Evidence) -> float:
-    return max(q_shares(e).values())
-
-
-def _idl_minus_cl_q(e: Evidence) -> float:
-    return max(
-        e.value(d, "IDL", "q_values")
-        - min(e.value(d, "CL1", "q_values"), e.value(d, "CL2", "q_values"))
-        for d in SMALL_DOMAINS
-    )
+    return value
 
 
 def _step_order_maps(e: Evidence) -> float:
@@ -155,50 +107,37 @@ def _jsal_widest_maps(e: Evidence) -> float:
     return float(count)
 
 
-def _il_lowest_large(e: Evidence) -> float:
-    return min(_reward(e, d, "IL") for d in ("MIT", "CIT", "SUNY", "CMU"))
-
-
-def _doorway_excess(e: Evidence) -> float:
-    gaps = []
-    for d in SMALL_DOMAINS:
-        dep = _dependence(e, d)
-        if dep.empty:
-            return float("nan")
-        cells = e.shared_cells(d)
-        gaps.append(float(dep.loc[cells].mean() - dep.drop(index=cells).mean()))
-    return min(gaps)
-
-
-def _tr_excess(e: Evidence) -> float:
-    means = {}
-    for d in SMALL_DOMAINS:
-        dep = _dependence(e, d)
-        if dep.empty:
-            return float("nan")
-        means[d] = float(dep.mean())
-    return means["TR"] - min(means["HG"], means["TTG"])
-
-
-#: For each claim, the number that says in plain words how it fares.
+#: For each claim, the number that says in plain words how it fares: the claim's own margin
+#: (or minus it) wherever that reads plainly, and for the two orderings of steps the count of
+#: small maps where the order holds, which a reader takes in faster than a smallest gap.
 MEASURES: dict[str, Measure] = {
-    "idl_beats_il": Measure("IDL's smallest lead over IL, 8 maps", _idl_over_il, "{:+.2f}"),
-    "idl_near_jsal": Measure("largest IDL-JSAL reward gap, small maps", _jsal_over_idl),
+    "idl_beats_il": Measure(
+        "IDL's smallest lead over IL, 8 maps", _margin("idl_beats_il"), "{:+.2f}"
+    ),
+    "idl_near_jsal": Measure("largest IDL-JSAL reward gap, small maps", _margin("idl_near_jsal")),
     "idl_beats_cl": Measure(
-        "IDL's smallest lead over the better CL, small maps", _idl_over_cl, "{:+.2f}"
+        "IDL's smallest lead over the better CL, small maps", _margin("idl_beats_cl"), "{:+.2f}"
     ),
     "idl_fewer_collisions": Measure(
         "IDL's collisions above the fewest of IL's and CL's, worst small map",
-        _extra_collisions,
+        _margin("idl_fewer_collisions", -1.0),
         "{:+.3f}",
     ),
-    "jsal_degrades_cmu": Measure("IL's lead over JSAL on CMU", _il_over_jsal_cmu, "{:+.2f}"),
-    "jsal_worse_when_larger": Measure(
-        "rank correlation of JSAL's table size and reward", _size_rank_correlation, "{:+.2f}"
+    "jsal_degrades_cmu": Measure(
+        "IL's lead over JSAL on CMU", _margin("jsal_degrades_cmu"), "{:+.2f}"
     ),
-    "idl_q_share": Measure("IDL's largest share of JSAL's Q values", _largest_q_share, "{:.1%}"),
+    "jsal_worse_when_larger": Measure(
+        "rank correlation of JSAL's table size and reward",
+        _margin("jsal_worse_when_larger"),
+        "{:+.2f}",
+    ),
+    "idl_q_share": Measure(
+        "IDL's largest share of JSAL's Q values", _margin("idl_q_share"), "{:.1%}"
+    ),
     "idl_q_below_cl": Measure(
-        "IDL's Q values above the smaller CL's, worst small map", _idl_minus_cl_q, "{:+,.0f}"
+        "IDL's Q values above the smaller CL's, worst small map",
+        _margin("idl_q_below_cl", -1.0),
+        "{:+,.0f}",
     ),
     "step_order": Measure(
         "small maps (of 3) whose Step is shortest for IL and longest for JSAL",
@@ -208,14 +147,16 @@ MEASURES: dict[str, Measure] = {
     "jsal_unstable": Measure(
         "small maps (of 3) where JSAL's Step varies most", _jsal_widest_maps, "{:.0f}"
     ),
-    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY, CMU", _il_lowest_large),
+    "il_good_large": Measure("IL's lowest reward on MIT, CIT, SUNY, CMU", _margin("il_good_large")),
     "dependence_at_doorways": Measure(
         "dependence 1 - ξ on the shared cells above elsewhere, worst small map",
-        _doorway_excess,
+        _margin("dependence_at_doorways"),
         "{:+.2f}",
     ),
     "dependence_lower_tr": Measure(
-        "TR's mean dependence above the lower of HG's and TTG's", _tr_excess, "{:+.3f}"
+        "TR's mean dependence above the lower of HG's and TTG's",
+        _margin("dependence_lower_tr", -1.0),
+        "{:+.3f}",
     ),
 }
 
