@@ -31,7 +31,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from coordlearn.experiment.grid_file import Grid, load_grid  # noqa: E402
+from coordlearn.experiment.grid_file import load_grid  # noqa: E402
+from coordlearn.experiment.grid_readings import Grid  # noqa: E402
 from coordlearn.experiment.protocol import make_tasks  # noqa: E402
 from coordlearn.experiment.sweep import run_sweep  # noqa: E402
 from coordlearn.paths import data_dir  # noqa: E402

@@ -17,7 +17,15 @@ import pandas as pd
 import pytest
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment import design, executors, grid_file, manifest, run_keys, run_store, sweep
+from coordlearn.experiment import (
+    design,
+    executors,
+    grid_readings,
+    manifest,
+    run_keys,
+    run_store,
+    sweep,
+)
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED, reading_from_row
@@ -269,7 +277,7 @@ def test_blocked_cells_factors_change_that_map_only(tmp_path):
     assert len(hg) == 1 and len(mit) == 3
     # a list grid carries the blocked cells (and robot cells next to them) through a file
     moved = readings[1].replace(robot_cells={**IDENTIFIED.robot_cells, "MIT": [[1, 1], [15, 3]]})
-    listed = grid_file.list_grid_text(
+    listed = grid_readings.list_grid_text(
         [readings[2], moved],
         base="identified",
         domains=["MIT"],
@@ -696,7 +704,7 @@ def test_a_list_grid_runs_exactly_the_readings_it_lists(tmp_path):
 
 def test_list_grid_text_round_trips_any_readings(tmp_path):
     sample = load_grid(EXAMPLE.with_name("screen-sample.toml")).readings()[:25]
-    text = grid_file.list_grid_text(
+    text = grid_readings.list_grid_text(
         sample,
         base="identified",
         domains=["HG", "MIT", "PTG", "CIT", "SUNY"],

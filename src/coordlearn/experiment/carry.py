@@ -56,7 +56,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from coordlearn.experiment.grid_file import Grid, load_grid
+from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.grid_readings import Grid
 from coordlearn.experiment.manifest import MANIFEST_FILE, clean_swaps, commit, verify
 from coordlearn.experiment.output import OutputError, writer_lock
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks

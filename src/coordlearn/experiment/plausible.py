@@ -31,7 +31,7 @@ import pandas as pd
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment import multiverse as mv
-from coordlearn.experiment.grid_file import list_grid_text
+from coordlearn.experiment.grid_readings import list_grid_text
 from coordlearn.experiment.manifest import verify
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.learners import approach_names

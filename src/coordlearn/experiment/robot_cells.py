@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.experiment import multiverse as mv
-from coordlearn.experiment.grid_file import list_grid_text, toml_value
+from coordlearn.experiment.grid_readings import list_grid_text, toml_value
 from coordlearn.experiment.manifest import verify
 from coordlearn.experiment.plausible import pooled, readings_of, scored
 from coordlearn.experiment.readings import LITERAL, Reading, resolve

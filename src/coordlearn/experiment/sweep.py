@@ -85,7 +85,8 @@ from tqdm import tqdm
 
 from coordlearn.experiment import manifest
 from coordlearn.experiment.executors import BATCH_RUNS, check_dask, results
-from coordlearn.experiment.grid_file import Grid, load_grid
+from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.grid_readings import Grid
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.protocol import (
     SUMMARY_COLUMNS,
