@@ -20,13 +20,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from coordlearn.cli import main
-from coordlearn.env import domains
+from coordlearn.env import distances, domains
 from coordlearn.env.domains import MapError, load_domain, load_map, parse_map
 
 # Read through getattr so that, on a loader without these limits, the tests fail on behaviour
 # rather than on an import error.
 MAX_MAP_BYTES: int = getattr(domains, "MAX_MAP_BYTES", 1 << 20)
-MAX_DISTANCE_CELLS: int = getattr(domains, "MAX_DISTANCE_CELLS", 10_000)
+MAX_DISTANCE_CELLS: int = distances.MAX_DISTANCE_CELLS
 
 ERROR = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<problem>.+)$", re.S)
 

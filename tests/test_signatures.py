@@ -59,6 +59,7 @@ FLOORS = {
     "paths": 1,
     "open_points": 1,
     "compiled": 1,
+    "small_files": 1,
     "env": 2,
     "learners": 3,
     "experiment": 4,

@@ -16,21 +16,23 @@ The loader takes any file a user may point it at: it reads only regular files of
 :data:`MAX_MAP_BYTES`, decodes them strictly as UTF-8 (one leading byte-order mark is
 dropped), and reports every problem as one :class:`MapError` starting ``file:line:col:``.
 Loading costs time linear in the file; the all-pairs :attr:`Domain.distances` is built only
-when first asked for, and only up to :data:`MAX_DISTANCE_CELLS` cells.
+when first asked for, and only up to
+:data:`~coordlearn.env.distances.MAX_DISTANCE_CELLS` cells.
 """
 
 from __future__ import annotations
 
 import os
 import re
-import stat
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from coordlearn.env.distances import all_pairs_distances, bfs
 from coordlearn.paths import maps_dir
+from coordlearn.small_files import FileRefused, read_small_file, stat_small_file
 
 #: Canonical action order of the move table: North, East, South, West.
 ACTIONS: tuple[str, ...] = ("N", "E", "S", "W")
@@ -55,13 +57,8 @@ MAX_MAP_BYTES = 1 << 20
 #: :data:`MAX_MAP_BYTES` can still describe a huge padded rectangle (one long line among many
 #: short ones); this bounds the memory of the character grid.
 MAX_DRAWING_CHARS = MAX_MAP_BYTES
-#: Most free cells for which :attr:`Domain.distances` builds the all-pairs matrix: the int64
-#: matrix then takes at most 800 MB.  The paper's largest map (CMU) has 133 cells.
-MAX_DISTANCE_CELLS = 10_000
 
 _LONE_CR = re.compile(r"\r(?!\n)")
-# (source, cell) pairs handled per block of the all-pairs BFS: bounds its scratch memory.
-_BFS_BLOCK_PAIRS = 1 << 22
 
 
 class MapError(ValueError):
@@ -113,15 +110,16 @@ class Domain:
         slots allows; every field stays frozen.
 
         Raises:
-            ValueError: above :data:`MAX_DISTANCE_CELLS` free cells, naming the memory the
-                matrix would need; :meth:`distances_from` works on maps of any size.
+            ValueError: above :data:`~coordlearn.env.distances.MAX_DISTANCE_CELLS` free
+                cells, naming the memory the matrix would need; :meth:`distances_from`
+                works on maps of any size.
         """
-        return _all_pairs_distances(self.moves, f"{self.name} ({self.path or 'no file'})")
+        return all_pairs_distances(self.moves, f"{self.name} ({self.path or 'no file'})")
 
     def distances_from(self, source: int) -> np.ndarray:
         """``(N,)`` int64 shortest-path distances in moves from cell ``source`` (-1 if
         unreachable): one breadth-first search, no all-pairs matrix."""
-        return np.array(_bfs(self.moves.tolist(), int(source)), dtype=np.int64)
+        return np.array(bfs(self.moves.tolist(), int(source)), dtype=np.int64)
 
     def cell(self, row: int, col: int) -> int:
         """The index of the free cell at (row, col)."""
@@ -180,7 +178,7 @@ class Domain:
         cell_index[coords[:, 0], coords[:, 1]] = np.arange(coords.shape[0], dtype=np.int64)
         starts = (int(index[self.starts[0]]), int(index[self.starts[1]]))
         goals = (int(index[self.goals[0]]), int(index[self.goals[1]]))
-        reached = _bfs(moves.tolist(), starts[0])
+        reached = bfs(moves.tolist(), starts[0])
         if min(reached) < 0:
             r, c = (int(x) for x in coords[reached.index(-1)])
             raise ValueError(f"{self.name}: blocking {list(cells)} cuts ({r}, {c}) off")
@@ -453,7 +451,7 @@ def parse_map(text: str, path: str | Path = "<map>") -> Domain:
     # Validation needs one search per robot, not the all-pairs matrix.
     move_lists = moves.tolist()
     for i in (0, 1):
-        if _bfs(move_lists, starts[i])[goals[i]] < 0:
+        if bfs(move_lists, starts[i])[goals[i]] < 0:
             raise fail(
                 *loc(goals[i]), f"the goal of robot {i + 1} cannot be reached from its start"
             )
@@ -472,119 +470,38 @@ def parse_map(text: str, path: str | Path = "<map>") -> Domain:
     )
 
 
-def _bfs(moves: list[list[int]], source: int) -> list[int]:
-    """Distances in moves from ``source`` over a move table given as lists (-1: unreachable).
-
-    Plain lists: one pass over the cells and their moves, without numpy's per-element cost.
-    """
-    dist = [-1] * len(moves)
-    dist[source] = 0
-    frontier, level = [source], 0
-    while frontier:
-        level += 1
-        reached = []
-        for s in frontier:
-            for t in moves[s]:
-                if dist[t] < 0:
-                    dist[t] = level
-                    reached.append(t)
-        frontier = reached
-    return dist
-
-
-def _all_pairs_distances(moves: np.ndarray, what: str) -> np.ndarray:
-    """The ``(N, N)`` read-only int64 distance matrix of a move table, by BFS from every cell.
-
-    The searches of a block of sources advance together, one level per step, over a flat
-    array of (source, cell) pairs: every pair enters a frontier once, so the work is
-    N x (N + edges) array operations, and the number of Python steps is the number of levels.
-    """
-    n = int(moves.shape[0])
-    if n > MAX_DISTANCE_CELLS:
-        raise ValueError(
-            f"{what}: {n} free cells; the all-pairs distance matrix would need "
-            f"{n * n * 8 / 2**20:.0f} MiB ({n} x {n} int64), above the limit of "
-            f"MAX_DISTANCE_CELLS = {MAX_DISTANCE_CELLS} cells; use distances_from(cell)"
-        )
-    dist = np.full((n, n), -1, dtype=np.int64)
-    flat = dist.reshape(-1)  # a view: pair (source, cell) is flat[source * n + cell]
-    block = max(1, min(n, _BFS_BLOCK_PAIRS // max(n, 1)))
-    for lo in range(0, n, block):
-        sources = np.arange(lo, min(lo + block, n), dtype=np.int64)
-        front = sources * n + sources
-        flat[front] = 0
-        level = 0
-        while front.size:
-            level += 1
-            base = front - front % n  # source * n of each pair
-            reached = (base[:, None] + moves[front % n]).ravel()
-            reached = reached[flat[reached] < 0]
-            # Several frontier cells can reach the same cell: keep one copy of each pair.
-            # Each candidate writes its own tag (distinct, below -1); whichever write lands
-            # last, exactly one copy of each pair then reads back its own tag.
-            tags = -2 - np.arange(reached.size, dtype=np.int64)
-            flat[reached] = tags
-            front = reached[flat[reached] == tags]
-            flat[front] = level
-    dist.setflags(write=False)
-    return dist
-
-
-def _not_regular(mode: int) -> str | None:
-    """What a file that is not a regular file is (None for a regular file)."""
-    if stat.S_ISREG(mode):
-        return None
-    for test, kind in (
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return kind
-    return "a special file"
-
-
-def _check_file(p: Path, info: os.stat_result) -> None:
-    """Refuse what is not a regular file or is over :data:`MAX_MAP_BYTES`, before reading."""
-    kind = _not_regular(info.st_mode)
-    if kind is not None:
-        raise MapError(f"{p}:1:1: not a regular file ({kind}); a map is a text file")
-    if info.st_size > MAX_MAP_BYTES:
-        raise MapError(
-            f"{p}:1:1: the file is {info.st_size} bytes, above the limit of "
+def _map_error(exc: FileRefused) -> MapError:
+    p = exc.path
+    if exc.kind is not None:
+        return MapError(f"{p}:1:1: not a regular file ({exc.kind}); a map is a text file")
+    if exc.size is not None:
+        return MapError(
+            f"{p}:1:1: the file is {exc.size} bytes, above the limit of "
             f"{MAX_MAP_BYTES} bytes for a map (MAX_MAP_BYTES)"
         )
+    return MapError(
+        f"{p}:1:1: the file is more than {MAX_MAP_BYTES} bytes, the limit for a map (MAX_MAP_BYTES)"
+    )
 
 
 def _stat(p: Path) -> os.stat_result:
     try:
-        info = os.stat(p)
+        return stat_small_file(p, MAX_MAP_BYTES)
+    except FileRefused as exc:
+        raise _map_error(exc) from None
     except OSError as exc:
         raise MapError(f"{p}:1:1: cannot read the map file ({exc.strerror or exc})") from None
-    _check_file(p, info)
-    return info
 
 
 def _read_bytes(p: Path) -> bytes:
-    """The bytes of map file ``p``, refusing special and oversized files without blocking."""
-    _stat(p)  # a FIFO is refused here, before open() could wait for a writer
-    # O_NONBLOCK: should the path turn into a FIFO between stat and open, open still returns.
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    """The bytes of map file ``p``, refusing special and oversized files without blocking
+    (:func:`coordlearn.small_files.read_small_file`)."""
     try:
-        fd = os.open(p, flags)
+        return read_small_file(p, MAX_MAP_BYTES)
+    except FileRefused as exc:
+        raise _map_error(exc) from None
     except OSError as exc:
         raise MapError(f"{p}:1:1: cannot read the map file ({exc.strerror or exc})") from None
-    with os.fdopen(fd, "rb") as f:
-        _check_file(p, os.fstat(f.fileno()))  # what was opened, not what was stat'ed
-        data = f.read(MAX_MAP_BYTES + 1)  # the file may have grown since
-    if len(data) > MAX_MAP_BYTES:
-        raise MapError(
-            f"{p}:1:1: the file is more than {MAX_MAP_BYTES} bytes, the limit for a "
-            "map (MAX_MAP_BYTES)"
-        )
-    return data
 
 
 def _decode(data: bytes, where: str) -> str:

@@ -15,8 +15,6 @@ import dataclasses
 import itertools
 import json
 import math
-import os
-import stat
 import tomllib
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -37,6 +35,7 @@ from coordlearn.experiment.readings import (
 from coordlearn.experiment.run_keys import SweepError
 from coordlearn.learners import get_spec
 from coordlearn.open_points import OpenPoint
+from coordlearn.small_files import FileRefused, read_small_file
 
 #: The keys a grid file may have.
 GRID_KEYS = (
@@ -91,39 +90,20 @@ def load_grid(path: str | Path) -> Grid:
 def _grid_bytes(p: Path) -> bytes:
     """The bytes of grid file ``p``: a regular file of at most :data:`MAX_GRID_BYTES`,
     refused before it is read otherwise (a FIFO is not waited for, ``/dev/zero`` not read
-    without end)."""
-
-    def check(info: os.stat_result) -> None:
-        if not stat.S_ISREG(info.st_mode):
-            kind = next(
-                (
-                    word
-                    for test, word in (
-                        (stat.S_ISDIR, "a directory"),
-                        (stat.S_ISFIFO, "a FIFO"),
-                        (stat.S_ISCHR, "a character device"),
-                        (stat.S_ISBLK, "a block device"),
-                        (stat.S_ISSOCK, "a socket"),
-                    )
-                    if test(info.st_mode)
-                ),
-                "a special file",
-            )
-            raise SweepError(f"{p}: not a regular file ({kind}); a grid file is a TOML text file")
-        if info.st_size > MAX_GRID_BYTES:
-            raise SweepError(
-                f"{p}: the file is {info.st_size} bytes, above the limit of {MAX_GRID_BYTES} "
+    without end: :func:`coordlearn.small_files.read_small_file`)."""
+    try:
+        return read_small_file(p, MAX_GRID_BYTES)
+    except FileRefused as exc:
+        if exc.kind is not None:
+            problem = f"not a regular file ({exc.kind}); a grid file is a TOML text file"
+        elif exc.size is not None:
+            problem = (
+                f"the file is {exc.size} bytes, above the limit of {MAX_GRID_BYTES} "
                 "bytes for a grid file (MAX_GRID_BYTES)"
             )
-
-    check(os.stat(p))  # a FIFO is refused here, before open() could wait for a writer
-    fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)  # (should it become one in between)
-    with os.fdopen(fd, "rb") as fh:
-        check(os.fstat(fh.fileno()))  # what was opened, not what was looked at
-        data = fh.read(MAX_GRID_BYTES + 1)
-    if len(data) > MAX_GRID_BYTES:
-        raise SweepError(f"{p}: more than {MAX_GRID_BYTES} bytes, the limit for a grid file")
-    return data
+        else:
+            problem = f"more than {MAX_GRID_BYTES} bytes, the limit for a grid file"
+        raise SweepError(f"{p}: {problem}") from None
 
 
 class _GridReader:
