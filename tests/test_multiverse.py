@@ -208,3 +208,62 @@ def test_the_plausible_set_is_sorted_by_the_first_objective():
     assert mv.plausible(table, {"mean_z": 7.9, "pooled_z": 0.0}, two)["reading_id"].tolist() == [
         "x"
     ]
+
+
+def test_misfits_rows_columns_and_a_missing_interval_of_ours():
+    # one reading two intervals off: one row per baseline row and column, numbered 0..n-1,
+    # with our half-width as given and the paper's; a missing half-width of ours counts as 0
+    # in the pooled z (our runs had no spread to add), so there pooled_z equals z
+    ours = reading("r", 2.0, ci=1.0)
+    ours.loc[0, "reward_ci95"] = math.nan
+    m = mv.misfits(ours)
+    assert m.columns.tolist() == [
+        "reading_id",
+        "domain",
+        "approach",
+        "column",
+        "ours",
+        "paper",
+        "ours_ci95",
+        "paper_ci95",
+        "z",
+        "pooled_z",
+    ]
+    assert m.index.tolist() == list(range(len(BASE) * len(mv.COLUMNS)))
+    first = m.iloc[0]
+    assert (first["domain"], first["approach"], first["column"]) == (
+        BASE.loc[0, "domain"],
+        BASE.loc[0, "approach"],
+        "reward",
+    )
+    assert math.isnan(first["ours_ci95"])
+    assert first["paper_ci95"] == BASE.loc[0, "reward_ci95"]
+    assert first["z"] == pytest.approx(2.0) and first["pooled_z"] == pytest.approx(2.0)
+    # elsewhere our half-width is one paper interval: sqrt(1 + 1) in the pooled z
+    assert m.iloc[1]["pooled_z"] == pytest.approx(2.0 / math.sqrt(2))
+
+
+def test_an_undefined_value_is_z_missing_in_both_zs():
+    m = mv.misfits(reading("r", 0.0, ("TR", "JSAL"), ci=1.0))
+    hit = m[(m["domain"] == "TR") & (m["approach"] == "JSAL") & (m["column"] == "steps")]
+    assert hit["z"].tolist() == [mv.Z_MISSING] and hit["pooled_z"].tolist() == [mv.Z_MISSING]
+    assert m["pooled_z"].dtype == float
+
+
+def test_scores_skip_an_incomplete_reading_and_go_on():
+    # the incomplete reading comes first: the ones after it are still scored, in the
+    # order of the sweep, not of their ids
+    partial = reading("partial").iloc[1:]
+    m = mv.misfits(pd.concat([partial, reading("z", 1.0), reading("a", 2.0)]))
+    table = mv.scores(m)
+    assert table["reading_id"].tolist() == ["z", "a"]
+    assert table["rank_mean_z"].dtype == np.int64
+    assert table["rank_mean_z"].tolist() == [1, 2]
+
+
+def test_scores_of_no_reading_keep_their_columns():
+    # (no baseline row on the maps asked for: nothing to score)
+    table = mv.scores(mv.misfits(reading("r")), domains=("no such map",))
+    keys = [o.key for o in mv.OBJECTIVES]
+    assert table.columns.tolist() == ["reading_id", *keys, *(f"rank_{k}" for k in keys)]
+    assert table.empty
