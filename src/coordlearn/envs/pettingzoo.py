@@ -45,13 +45,16 @@ stream, so ``reset(seed=...)`` fixes the failures too; ``render_mode`` is
 
 from __future__ import annotations
 
+import math
+from numbers import Real
 from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import AECEnv, ParallelEnv
-from pettingzoo.utils.conversions import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from coordlearn.compiled import helper
 from coordlearn.env import rng
@@ -75,6 +78,51 @@ _WALL = (0, 0, 0)
 _ROBOT = ((31, 119, 180), (214, 39, 40))
 _GOAL = ((198, 219, 239), (252, 187, 161))
 _SHARED_GOAL = (220, 200, 230)
+
+
+class EnvArgumentError(ValueError, KeyError):
+    """An unknown domain or reading name given to an environment: a ValueError naming the
+    argument (and a KeyError, as an unknown name was before)."""
+
+    __str__ = ValueError.__str__  # the message as written, not quoted as KeyError's
+
+
+def check_action(agent: str, action: Any) -> int:
+    """``action`` as the index it names (0 to 3), or ValueError naming ``agent``; checked where
+    the action is given (``step``), before the compiled dynamics see it."""
+    # a plain int is the fast path; numpy integers are fine too, bools and floats not
+    if action.__class__ is not int and isinstance(action, np.integer):
+        action = int(action)
+    if action.__class__ is not int or not 0 <= action < 4:
+        raise ValueError(f"{agent}: an action is 0, 1, 2 or 3, got {action!r}")
+    return action
+
+
+def _check_arguments(
+    domain: Any,
+    reading: Any,
+    observe_other: Any,
+    params: Any,
+    dynamics: Any,
+    perception_distance: Any,
+) -> None:
+    """TypeError or ValueError naming the constructor argument that is wrong, at once (never
+    an AttributeError from deep inside)."""
+    if not isinstance(domain, str):
+        raise TypeError(f"domain must be a domain name (str), got {domain!r}")
+    if not isinstance(reading, str | Reading):
+        raise TypeError(f"reading must be a reading name (str) or a Reading, got {reading!r}")
+    if not isinstance(observe_other, bool | np.bool_):
+        raise TypeError(f"observe_other must be True or False, got {observe_other!r}")
+    if params is not None and not isinstance(params, Parameters):
+        raise TypeError(f"params must be a Parameters or None, got {params!r}")
+    if dynamics is not None and not isinstance(dynamics, DynamicsConfig):
+        raise TypeError(f"dynamics must be a DynamicsConfig or None, got {dynamics!r}")
+    if perception_distance is not None:
+        if isinstance(perception_distance, bool | np.bool_) or not isinstance(
+            perception_distance, Real
+        ):
+            raise TypeError(f"perception_distance must be a number, got {perception_distance!r}")
 
 
 @helper
@@ -125,8 +173,15 @@ class TwoRobotGridEnv(ParallelEnv):
             raise ValueError(
                 f"render_mode must be None or one of {', '.join(RENDER_MODES)}, got {render_mode!r}"
             )
-        self.reading: Reading = get_reading(reading) if isinstance(reading, str) else reading
-        self.domain: Domain = self.reading.domain(domain)
+        _check_arguments(domain, reading, observe_other, params, dynamics, perception_distance)
+        try:
+            self.reading: Reading = get_reading(reading) if isinstance(reading, str) else reading
+        except KeyError as exc:
+            raise EnvArgumentError(f"reading: {exc.args[0]}") from None
+        try:
+            self.domain: Domain = self.reading.domain(domain)
+        except KeyError as exc:
+            raise EnvArgumentError(f"domain: {exc.args[0]}") from None
         self.params: Parameters = params or Parameters()
         self.dynamics: DynamicsConfig = dynamics or self.reading.dynamics
         self.observe_other = bool(observe_other)
@@ -134,6 +189,12 @@ class TwoRobotGridEnv(ParallelEnv):
         self.perception_distance = float(
             self.params.perception_distance if perception_distance is None else perception_distance
         )
+        # R from the argument or from params (whose own check lets an infinite R through)
+        if not math.isfinite(self.perception_distance) or self.perception_distance < 0:
+            raise ValueError(
+                "perception_distance must be a finite number >= 0, got "
+                f"{self.perception_distance!r}"
+            )
         self.metadata = {**type(self).metadata, "name": f"coordlearn_{self.domain.name.lower()}_v0"}
 
         n = self.domain.n_cells
@@ -233,12 +294,7 @@ class TwoRobotGridEnv(ParallelEnv):
                 raise ValueError(
                     f"step() needs an action for every agent in env.agents, missing {AGENTS[i]!r}"
                 ) from None
-            # a plain int is the fast path; numpy integers are fine too, bools and floats not
-            if a.__class__ is not int and isinstance(a, np.integer):
-                a = int(a)
-            if a.__class__ is not int or not 0 <= a < 4:
-                raise ValueError(f"{AGENTS[i]}: an action is 0, 1, 2 or 3, got {a!r}")
-            acts[i] = a
+            acts[i] = check_action(AGENTS[i], a)
         p0, p1, on0, on1, r0, r1, g0, g1, collided, done = _kernel_step(
             self._moves,
             self._goals,
@@ -369,10 +425,33 @@ def parallel_env(
     return TwoRobotGridEnv(domain, reading, **kwargs)
 
 
+class _CheckedAEC(parallel_to_aec_wrapper):
+    """PettingZoo's AEC conversion, with each action checked as it is given: an out-of-range
+    action is refused at once, naming the agent that gave it, and is not stored, so the
+    environment stays as it was and the next valid action goes on (the plain conversion
+    stores it and the step fails one agent later, blaming the other robot)."""
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if not (self.terminations[agent] or self.truncations[agent]):
+            action = check_action(agent, action)
+        super().step(action)
+
+
 def env(domain: str = "HG", reading: str | Reading = "identified", **kwargs: Any) -> AECEnv:
-    """The AEC version of :func:`parallel_env`, by PettingZoo's ``parallel_to_aec``: the
-    robots choose one after the other and the step is taken when both have chosen."""
-    return parallel_to_aec(parallel_env(domain, reading, **kwargs))
+    """The AEC version of :func:`parallel_env`, by PettingZoo's ``parallel_to_aec``
+    conversion (with each action checked as it is given): the robots choose one after the
+    other and the step is taken when both have chosen."""
+    return OrderEnforcingWrapper(_CheckedAEC(parallel_env(domain, reading, **kwargs)))
 
 
-__all__ = ["AGENTS", "DOMAIN_NAMES", "RENDER_MODES", "TwoRobotGridEnv", "env", "parallel_env"]
+__all__ = [
+    "AGENTS",
+    "DOMAIN_NAMES",
+    "RENDER_MODES",
+    "EnvArgumentError",
+    "TwoRobotGridEnv",
+    "check_action",
+    "env",
+    "parallel_env",
+]

@@ -17,7 +17,7 @@ from typing import Any
 from pettingzoo import AECEnv
 
 from coordlearn.env.domains import DOMAIN_NAMES
-from coordlearn.envs.pettingzoo import TwoRobotGridEnv, env, parallel_env
+from coordlearn.envs.pettingzoo import EnvArgumentError, TwoRobotGridEnv, env, parallel_env
 
 NAMESPACE = "coordlearn"
 VERSION = 0
@@ -29,11 +29,13 @@ APIS = ("parallel", "aec")
 
 def domain_of(env_id: str) -> str:
     """The domain name of an id (``coordlearn/HG-v0`` -> ``HG``), case-insensitive."""
+    if not isinstance(env_id, str):
+        raise TypeError(f"env_id must be an id such as {ENV_IDS[0]!r}, got {env_id!r}")
     try:
         return _BY_KEY[env_id.strip().lower()]
     except KeyError:
-        raise KeyError(
-            f"unknown environment id {env_id!r}; the ids are {', '.join(ENV_IDS)}"
+        raise EnvArgumentError(
+            f"env_id: unknown environment id {env_id!r}; the ids are {', '.join(ENV_IDS)}"
         ) from None
 
 
