@@ -281,16 +281,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run_cells(args, domains, approaches, traj)
         if args.command == "sweep":
             from coordlearn.experiment import sweep
-            from coordlearn.experiment.output import writer_lock
+            from coordlearn.experiment.manifest import FOLDER_FILES
+            from coordlearn.experiment.output import claim
 
-            with writer_lock(Path(args.out)):  # one sweep writes a folder at a time
+            # one path, checked, locked (one sweep writes a folder at a time) and writable
+            with claim(args.out, FOLDER_FILES) as target:
+                args.out = str(target)
                 return sweep.main(args)
         if args.command == "identify":
+            from coordlearn.experiment.identify import STUDY_FILES
             from coordlearn.experiment.identify import main as identify_main
-            from coordlearn.experiment.output import writer_lock
+            from coordlearn.experiment.output import claim
 
             check_counts(args)
-            with writer_lock(Path(args.out)):  # one study writes a folder at a time
+            with claim(args.out, STUDY_FILES) as target:  # one study writes a folder at a time
+                args.out = str(target)
                 return identify_main(args)
     except UsageError as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)

@@ -57,8 +57,14 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.experiment.grid_file import Grid, load_grid
-from coordlearn.experiment.manifest import MANIFEST_FILE, clean_swaps, commit, verify
-from coordlearn.experiment.output import OutputError, writer_lock
+from coordlearn.experiment.manifest import (
+    FOLDER_FILES,
+    MANIFEST_FILE,
+    clean_swaps,
+    commit,
+    verify,
+)
+from coordlearn.experiment.output import OutputError, claim
 from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
 from coordlearn.experiment.readings import LITERAL, resolve
 from coordlearn.experiment.reporting import csv_bytes, csv_text, write_csv_atomic
@@ -346,9 +352,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise CarryError(f"--check must be at least 1, got {args.check}")
         rerun = [Rerun.parse(text) for text in args.rerun]
         grid = load_grid(args.grid)
-        with writer_lock(Path(args.out)):
-            clean_swaps(Path(args.out))
-            result = carry(grid, args.out, args.old, args.check, rerun)
+        with claim(args.out, FOLDER_FILES) as out:  # the one path, checked and locked
+            clean_swaps(out)
+            result = carry(grid, out, args.old, args.check, rerun)
     except (CarryError, SweepError, OutputError) as exc:
         print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
