@@ -35,8 +35,10 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -44,15 +46,23 @@ from tqdm import tqdm
 
 from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import DOMAIN_NAMES
+from coordlearn.experiment.manifest import (
+    MANIFEST_FILE,
+    STUDY_ONLY_FILES,
+    commit,
+    verified,
+    verify,
+)
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.protocol import RunSummary, make_tasks, run_tasks
 from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row
 from coordlearn.experiment.reporting import (
     check_writable,
+    csv_bytes,
     paper_tables,
     run_row,
-    write_csv_atomic,
 )
+from coordlearn.experiment.run_keys import SweepError
 from coordlearn.params import Parameters
 from coordlearn.paths import identification_dir
 
@@ -181,8 +191,15 @@ class Study:
     def __init__(self, out: str | Path, params: Parameters, seed: int, jobs: int) -> None:
         self.out = check_writable(out)
         self.params, self.seed, self.jobs = params, seed, jobs
+        # a resumed study trusts only runs its manifest proves (a folder of tables without
+        # one is refused: certify it with the manifest's seal, or start anew)
+        verify(self.out, rebuild=f"coordlearn identify --out {self.out} (into a new folder)")
         path = self.out / "runs.csv"
-        self.runs = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=self.RUN_COLUMNS)
+        self.runs = (
+            read_study_table(self.out, "runs.csv", self.RUN_COLUMNS)
+            if path.exists()
+            else pd.DataFrame(columns=self.RUN_COLUMNS)
+        )
 
     def evaluate(self, cand: Candidate, domains: tuple[str, ...] = DOMAIN_NAMES) -> pd.DataFrame:
         """The per-run table of ``cand`` on ``domains`` (IL and JSAL), running what is missing."""
@@ -216,10 +233,10 @@ class Study:
                 columns=self.RUN_COLUMNS,
             )
             runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
-            write_csv_atomic(runs, self.out / "runs.csv")
+            save_study_table(self.out, "runs.csv", runs)
             # score from what is stored (6 significant digits), not from the unrounded runs
             # in memory: a resumed study then gives the same scores as one run in one go
-            self.runs = pd.read_csv(self.out / "runs.csv")
+            self.runs = read_study_table(self.out, "runs.csv", self.RUN_COLUMNS)
         mine = self.runs[self.runs["key"].isin(list(keys.values()))]
         return mine
 
@@ -305,6 +322,40 @@ def dead_end_pairs(
     return out
 
 
+#: What the study's folder holds (``coordlearn identify`` refuses a folder holding others).
+STUDY_FILES = ("runs.csv", "readings.csv", *STUDY_ONLY_FILES, MANIFEST_FILE)
+
+
+def save_study_table(folder: Path, name: str, frame: pd.DataFrame) -> None:
+    """Write one table of the study into ``folder`` with the folder's manifest, in one
+    atomic step (:func:`~coordlearn.experiment.manifest.commit`): the other tables stay as
+    they were, and an interrupted write leaves the old set."""
+    commit(folder, {name: csv_bytes(frame, name)})
+
+
+def read_study_table(
+    folder: Path, name: str, columns: Sequence[str] = (), **read: Any
+) -> pd.DataFrame:
+    """The study's table ``name`` in ``folder`` (read with ``read``, pandas' keywords), with
+    the columns it must have; SweepError naming the file (one line) when it is missing,
+    empty, unreadable or lacks a column.  The caller has checked the manifest."""
+    path = folder / name
+    again = f"run: coordlearn identify --out {folder}"
+    try:
+        table = pd.read_csv(path, **read)
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such file; {again}") from None
+    except pd.errors.EmptyDataError:
+        raise SweepError(f"{path}: empty; {again}") from None
+    except (ValueError, UnicodeDecodeError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SweepError(f"{path}: {first}; {again}") from None
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise SweepError(f"{path}: no column {', '.join(missing)}; {again}")
+    return table
+
+
 def run_study(
     out: str | Path = "data/identification",
     *,
@@ -334,9 +385,15 @@ def run_study(
             readings.append({**_config_row(cand), "score": score, "fits": fits})
             paper_rows.append(scored)
         table = pd.DataFrame(readings)
-        write_csv_atomic(table, study.out / "readings.csv")
-        write_csv_atomic(pd.concat(paper_rows, ignore_index=True), study.out / "rows.csv")
+        save_study_table(study.out, "readings.csv", table)
+        save_study_table(study.out, "rows.csv", pd.concat(paper_rows, ignore_index=True))
     if stage in ("all", "cells"):
+        table = read_study_table(study.out, "readings.csv", ("candidate", "score"))
+        if table.empty:
+            raise SweepError(
+                f"{study.out / 'readings.csv'}: no candidates; run: coordlearn identify "
+                f"--stage grid --out {study.out}"
+            )
         best = best_dynamics(study.out / "readings.csv")
         base_reading = Reading("best", best)
         cell_rows = []
@@ -364,7 +421,7 @@ def run_study(
                         },
                     }
                 )
-        write_csv_atomic(pd.DataFrame(cell_rows), study.out / "cells.csv")
+        save_study_table(study.out, "cells.csv", pd.DataFrame(cell_rows))
     path = study.out / "readings.csv"
     return pd.read_csv(path) if path.exists() else pd.DataFrame()
 
@@ -378,9 +435,8 @@ Z_COLUMNS = ("z_reward", "z_collision_fraction", "z_steps")
 def load_identification(table: str, folder: str | Path | None = None) -> pd.DataFrame:
     """``readings``, ``rows``, ``cells`` or ``runs`` of the identification study (by default
     the committed one)."""
-    return pd.read_csv(
-        Path(folder or identification_dir()) / f"{table}.csv", keep_default_na=False, na_values=[""]
-    )
+    where = verified(Path(folder or identification_dir()))  # as its manifest proves it
+    return read_study_table(where, f"{table}.csv", keep_default_na=False, na_values=[""])
 
 
 def candidate_of(readings: pd.DataFrame, dynamics: DynamicsConfig) -> str:
@@ -457,7 +513,8 @@ def write_identified(out: str | Path) -> pd.DataFrame:
     scores = {k: row[k] for k in row.index if k not in ("name", "reading_id")}
     table = pd.DataFrame([{"reading_id": row["reading_id"], **reading.fields(), **scores}])
     folder = check_writable(out)
-    write_csv_atomic(table, folder / IDENTIFIED_FILE)
+    verify(folder)  # the other tables are kept as they are: they must be whole
+    save_study_table(folder, IDENTIFIED_FILE, table)
     return table
 
 
@@ -485,6 +542,7 @@ def main(args) -> int:
 
 __all__ = [
     "BASE",
+    "STUDY_FILES",
     "Candidate",
     "Z_COLUMNS",
     "candidate_of",

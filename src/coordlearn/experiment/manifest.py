@@ -39,7 +39,7 @@ import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
-from coordlearn.experiment.output import RESULT_FILES, OutputError, exchange
+from coordlearn.experiment.output import MARKER, RESULT_FILES, OutputError, exchange, ours
 from coordlearn.experiment.run_keys import SweepError
 
 #: The manifest's file name and columns.
@@ -52,8 +52,13 @@ MANIFEST_COLUMNS = ("file", "sha256", "rows")
 #: clone is byte for byte the committed one.
 UNCOVERED_FILES = ("trajectories.csv",)
 
-#: The data files a manifest covers: a sweep's run store and tables, and a result folder's
-#: files (``runs.csv`` and ``independent_degrees.csv`` are also the older sweep layout's).
+#: The files of the identification study's folder (``coordlearn identify``) that only it
+#: writes (its ``runs.csv`` and ``readings.csv`` have the names of the others' files).
+STUDY_ONLY_FILES = ("rows.csv", "cells.csv", "identified.csv")
+
+#: The data files a manifest covers: a sweep's run store and tables, a result folder's
+#: files (``runs.csv`` and ``independent_degrees.csv`` are also the older sweep layout's),
+#: and the identification study's.
 DATA_FILES = tuple(
     dict.fromkeys(
         (
@@ -64,8 +69,15 @@ DATA_FILES = tuple(
             "summary.csv",
             *(n for n in RESULT_FILES if n != "MANIFEST.csv" and n not in UNCOVERED_FILES),
             "degrees.csv",
+            *STUDY_ONLY_FILES,
         )
     )
+)
+
+#: What a sweep's folder may hold (:func:`~coordlearn.experiment.output.claim` refuses a
+#: folder holding anything else: someone else's files are never replaced).
+FOLDER_FILES = tuple(
+    n for n in (*DATA_FILES, *UNCOVERED_FILES, MANIFEST_FILE) if n not in STUDY_ONLY_FILES
 )
 
 #: A manifest larger than this is not one (it names a handful of files).
@@ -74,8 +86,9 @@ MAX_MANIFEST_BYTES = 64 * 1024
 #: compresses to a few megabytes).
 MAX_DATA_BYTES = 2 * 1024**3
 
-# The marker file of this program's own temporary folders: only those are ever removed.
-_MARKER = ".coordlearn-swap"
+# The marker file of this program's own temporary folders: only those are ever removed
+# (output.MARKER, written as each is made).
+_MARKER = MARKER
 _SWAP = ".swap-"
 
 
@@ -250,6 +263,29 @@ def verify(folder: str | Path, rebuild: str | None = None) -> bool:
     return (folder / MANIFEST_FILE).exists()
 
 
+_VERIFIED: dict[Path, tuple[tuple[str, int, int, int], ...]] = {}
+
+
+def verified(folder: str | Path) -> Path:
+    """``folder`` for a reader, its files checked against its manifest first when it has one
+    (:func:`verify`: ManifestError naming a changed file and the command that rebuilds it);
+    a folder without a manifest is returned as it is.  The check is made again whenever a
+    file's size, time or inode has changed since it last passed."""
+    folder = Path(folder)
+    if not (folder / MANIFEST_FILE).exists():
+        return folder
+    stamp = []
+    for name in (*DATA_FILES, MANIFEST_FILE):
+        with contextlib.suppress(OSError):
+            info = os.stat(folder / name)
+            stamp.append((name, info.st_ino, info.st_size, info.st_mtime_ns))
+    key, now = folder.resolve(), tuple(stamp)
+    if _VERIFIED.get(key) != now:
+        verify(folder)
+        _VERIFIED[key] = now
+    return folder
+
+
 def repair_command(folder: Path, grid: str | Path | None = None) -> str:
     """The command that rebuilds a damaged sweep's folder: the sweep with ``--repair``, its
     grid file named (or guessed: ``DIR.toml`` beside a folder ``DIR``, the layout of
@@ -312,11 +348,7 @@ def clean_swaps(folder: Path) -> None:
     parent, name = real.parent, real.name
     if not parent.is_dir():
         return
-    mine = [
-        p
-        for p in parent.glob(f".{name}{_SWAP}*")
-        if p.is_dir() and not p.is_symlink() and (p / _MARKER).is_file()
-    ]
+    mine = [p for p in parent.glob(f".{name}{_SWAP}*") if ours(p)]
     olds = sorted(p for p in mine if p.name.endswith(".old"))
     if not real.exists() and olds:
         (olds[-1] / _MARKER).unlink()
@@ -549,6 +581,8 @@ if __name__ == "__main__":
 
 __all__ = [
     "DATA_FILES",
+    "FOLDER_FILES",
+    "STUDY_ONLY_FILES",
     "MANIFEST_COLUMNS",
     "MANIFEST_FILE",
     "ManifestError",
@@ -563,5 +597,6 @@ __all__ = [
     "repair",
     "repair_command",
     "seal",
+    "verified",
     "verify",
 ]

@@ -25,6 +25,7 @@ import pandas as pd
 from scipy import stats
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS, load_domain
+from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper.classroom import results_dir
@@ -35,11 +36,11 @@ READING_NAMES = ("literal", "identified")
 
 def load_summary(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     """The ``summary.csv`` of a reading (by default the committed one)."""
-    return pd.read_csv(Path(folder or results_dir(reading)) / "summary.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "summary.csv")
 
 
 def load_degrees(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
-    return pd.read_csv(Path(folder or results_dir(reading)) / "independent_degrees.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "independent_degrees.csv")
 
 
 def _pm(value: float, half: float, digits: int = 2) -> str:

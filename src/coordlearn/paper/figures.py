@@ -23,6 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 
 from coordlearn.env.domains import SMALL_DOMAINS
+from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.readings import get_reading
 from coordlearn.learners import approach_names, get_spec
 from coordlearn.paper import classroom, plotting
@@ -56,7 +57,7 @@ def approach_color(name: str) -> str:
 def load_curves(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     """The ``curves.csv`` of a reading: mean reward per bin of episodes (``episode`` is the
     last episode of its bin)."""
-    return pd.read_csv(Path(folder or results_dir(reading)) / "curves.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "curves.csv")
 
 
 def window_column(reading: str) -> str:
@@ -182,7 +183,7 @@ def _curve_axes(
 
 def load_transitions(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     """The committed ``transitions.csv`` of a reading (see reporting.transitions_frame)."""
-    return pd.read_csv(Path(folder or results_dir(reading)) / "transitions.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "transitions.csv")
 
 
 def transition_counts(moves: pd.DataFrame, area: np.ndarray) -> pd.DataFrame:

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.experiment.run_store import cell_degrees, read_summary
@@ -45,7 +46,7 @@ def load_sweep(folder: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataF
     """A sweep's ``readings.csv``, ``summary.csv`` and independent degrees per cell
     (:func:`coordlearn.experiment.run_store.cell_degrees`; an empty frame when the sweep has no
     IDL or CL cells)."""
-    where = Path(folder)
+    where = verified(folder)  # the readings too, before they are read
     readings = pd.read_csv(where / "readings.csv", dtype={"reading_id": str}, keep_default_na=False)
     summary = read_summary(where)  # read once: the degrees are joined to it by run key
     return readings, summary, cell_degrees(where, summary)

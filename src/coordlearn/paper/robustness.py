@@ -18,6 +18,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from coordlearn.experiment import multiverse as mv
+from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.readings import MAP_FIELDS, READINGS, resolve
 from coordlearn.paper import plotting, robust_claims
 from coordlearn.paths import data_dir
@@ -36,7 +37,7 @@ def sweep_dir(name: str) -> Path:
 def screen_scores(name: str, folder: str | Path | None = None) -> pd.DataFrame:
     """Every reading of a screen with its scores and ranks under each objective, best
     (lowest ``mean_z``) first, with the reading's ``name``."""
-    where = Path(folder) if folder is not None else sweep_dir(name)
+    where = verified(Path(folder) if folder is not None else sweep_dir(name))
     summary = pd.read_csv(where / "summary.csv")
     readings = pd.read_csv(where / "readings.csv", keep_default_na=False)
     table = mv.scores(mv.misfits(summary))
@@ -49,7 +50,7 @@ def worst_rows(
 ) -> pd.DataFrame:
     """The ``n`` baseline rows and columns where one reading of a screen (by name) fits the
     paper least: ours beside the paper's, and the misfit z."""
-    where = Path(folder) if folder is not None else sweep_dir(name)
+    where = verified(Path(folder) if folder is not None else sweep_dir(name))
     readings = pd.read_csv(where / "readings.csv", keep_default_na=False)
     hit = readings.loc[readings["name"] == reading, "reading_id"]
     if hit.empty:
