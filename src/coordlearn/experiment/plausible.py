@@ -27,13 +27,16 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment import multiverse as mv
 from coordlearn.experiment.grid_file import list_grid_text
 from coordlearn.experiment.manifest import verify
+from coordlearn.experiment.output import OutputError, write_whole
 from coordlearn.experiment.readings import Reading, reading_from_row
+from coordlearn.experiment.reporting import paper_tables
 from coordlearn.learners import approach_names
 from coordlearn.paths import data_dir
 
@@ -53,8 +56,82 @@ LABEL_WIDTH = 40
 RUNS, EPISODES, WINDOW = 25, 10_000, 2_000
 
 
+#: The columns of a screen's ``summary.csv`` that its scores read (:func:`multiverse.misfits`:
+#: a missing one would be taken silently from the paper's side of the merge).
+SUMMARY_COLUMNS = ("reading_id", "domain", "approach", *mv.COLUMNS, *mv.CI.values())
+#: The numbers of ``summary.csv`` that may be blank (Step is undefined when no episode had
+#: both robots arrive); every other number must be a finite number.
+MAY_BE_BLANK = ("steps", "steps_ci95")
+#: The columns of a screen's ``readings.csv`` that are read (the fields come with them).
+READING_COLUMNS = ("reading_id", "name")
+
+
 class PlausibleError(ValueError):
     """A screen or the noise sweep is missing or incomplete (one line, naming the command)."""
+
+
+def _rebuild(name: str) -> str:
+    return f"run: coordlearn sweep data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
+
+
+def read_table(name: str, file: str) -> pd.DataFrame:
+    """``data/sweep/<name>/<file>`` (``summary.csv`` or ``readings.csv``), checked as its
+    scores need it: it parses, it has rows and the columns that are read, every number is a
+    finite number (or blank where a blank means undefined), and a summary has every
+    baseline row of each of its readings; PlausibleError naming the file otherwise."""
+    path = sweep_folder(name) / file
+    readings = file == "readings.csv"
+    try:
+        table = pd.read_csv(path, keep_default_na=not readings, dtype={"reading_id": str})
+    except pd.errors.EmptyDataError:
+        raise PlausibleError(f"{path}: empty; {_rebuild(name)}") from None
+    except (ValueError, UnicodeDecodeError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise PlausibleError(f"{path}: {first}; {_rebuild(name)}") from None
+    columns = READING_COLUMNS if readings else SUMMARY_COLUMNS
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise PlausibleError(f"{path}: no column {', '.join(missing)}; {_rebuild(name)}")
+    if table.empty:
+        raise PlausibleError(f"{path}: no rows; {_rebuild(name)}")
+    if readings:
+        for i, row in enumerate(table.to_dict("records")):
+            try:  # each line must name a reading (its fields and values as the grid takes them)
+                reading_from_row(row, name=str(row["name"]))
+            except (ValueError, KeyError, TypeError) as exc:
+                problem = exc.args[0] if exc.args else type(exc).__name__
+                raise PlausibleError(f"{path}, line {i + 2}: {problem}; {_rebuild(name)}") from None
+        return table
+    for col in (*mv.COLUMNS, *mv.CI.values()):
+        values = pd.to_numeric(table[col], errors="coerce")
+        bad = np.isinf(values) | (values.isna() & table[col].notna())
+        if col not in MAY_BE_BLANK:
+            bad |= values.isna()
+        if bad.any():
+            line = int(np.flatnonzero(bad.to_numpy())[0]) + 2  # the header is line 1
+            raw = table[col].iloc[line - 2]
+            shown = "blank" if pd.isna(raw) else repr(str(raw))
+            raise PlausibleError(
+                f"{path}, line {line}: {col} is {shown}, not a finite number; {_rebuild(name)}"
+            )
+        table[col] = values
+    paper = paper_tables()
+    wanted = set(
+        map(
+            tuple,
+            paper.loc[paper["approach"].isin(mv.BASELINES), ["domain", "approach"]].to_numpy(),
+        )
+    )
+    base = table[table["approach"].isin(mv.BASELINES)]
+    for rid, rows in base.groupby("reading_id", sort=False):
+        cells = list(map(tuple, rows[["domain", "approach"]].to_numpy()))
+        if len(cells) != len(set(cells)) or set(cells) != wanted:
+            raise PlausibleError(
+                f"{path}: reading {rid} has {len(set(cells))} of the {len(wanted)} baseline "
+                f"rows{' (some twice)' if len(cells) != len(set(cells)) else ''}; "
+                f"{_rebuild(name)}"
+            )
+    return table
 
 
 def sweep_folder(name: str) -> Path:
@@ -69,14 +146,14 @@ def pooled(screens: Sequence[str] = SCREENS) -> tuple[pd.DataFrame, pd.DataFrame
     the screen and the reading's place in it (``sample-017``)."""
     readings, summaries = [], []
     for name in screens:
-        folder = complete_folder(name)
-        table = pd.read_csv(folder / "readings.csv", keep_default_na=False)
+        complete_folder(name)
+        table = read_table(name, "readings.csv")
         # a sample's readings are named by all their values; label them by their place
         short = table["name"].str.len() <= LABEL_WIDTH
         numbered = [f"{name.removeprefix('screen-')}-{k:03d}" for k in range(1, len(table) + 1)]
         table["label"] = table["name"].where(short, pd.Series(numbered, index=table.index))
         readings.append(table)
-        summaries.append(pd.read_csv(folder / "summary.csv"))
+        summaries.append(read_table(name, "summary.csv"))
     r = pd.concat(readings, ignore_index=True).drop_duplicates("reading_id")
     s = pd.concat(summaries, ignore_index=True)
     s = s.drop_duplicates(["reading_id", "domain", "approach"])
@@ -157,10 +234,7 @@ def complete_folder(name: str) -> Path:
     completes it."""
     folder = sweep_folder(name)
     if not (folder / "summary.csv").exists():
-        raise PlausibleError(
-            f"{folder} is not complete (no summary.csv); run: coordlearn sweep "
-            f"data/sweep/{name}.toml --out data/sweep/{name} --jobs 2"
-        )
+        raise PlausibleError(f"{folder} is not complete (no summary.csv); {_rebuild(name)}")
     try:  # every file as its manifest names it (a truncated or edited summary.csv is refused)
         verify(folder)
     except ValueError as exc:
@@ -171,10 +245,10 @@ def complete_folder(name: str) -> Path:
 def noise_of(screens: Sequence[str] = SCREENS) -> tuple[dict[str, float], pd.DataFrame]:
     """Per objective, the noise of the score (:func:`multiverse.score_noise`), and per re-run
     reading both seeds' scores and their changes, from the committed noise sweep."""
-    folder = complete_folder("noise")
+    complete_folder("noise")
     readings, summary = pooled(screens)
     first = scored(readings, summary)
-    second = mv.scores(mv.misfits(pd.read_csv(folder / "summary.csv")))
+    second = mv.scores(mv.misfits(read_table("noise", "summary.csv")))
     return mv.score_noise(first, second), mv.score_changes(first, second)
 
 
@@ -222,11 +296,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         text = noise_grid() if args.step == "noise" else plausible_grid()
-    except PlausibleError as exc:
-        print(f"coordlearn: {exc}", file=sys.stderr)
+        # the one path and lock of every writer; written aside and renamed into place
+        path = write_whole(
+            sweep_folder("noise.toml" if args.step == "noise" else "plausible.toml"), text
+        )
+    except (PlausibleError, OutputError) as exc:  # (ManifestError is a PlausibleError's kin)
+        print(f"coordlearn: error: {exc}", file=sys.stderr)
         return 2
-    path = sweep_folder("noise.toml" if args.step == "noise" else "plausible.toml")
-    path.write_text(text, encoding="utf-8")
+    except (ValueError, KeyError, OSError) as exc:  # anything else: one line, no traceback
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"coordlearn: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("coordlearn: interrupted; no grid file was changed", file=sys.stderr)
+        return 130
     print(f"wrote {path}")
     return 0
 
