@@ -413,6 +413,74 @@ def _default_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+# The same handshake for a sweep on a local Dask cluster: the parent says when its handler is
+# in place, each Dask worker when it starts a unit of runs (the function is pickled by value,
+# so the workers run this one), and then repeats it without end.  -c, so that the workers'
+# spawned processes do not run this script again as their main module.
+READY_DASK = """
+import os, signal, sys
+from coordlearn import cli
+from coordlearn.experiment import executors
+real = executors.execute_checked
+def announced(unit, version):
+    os.write(1, b"worker-running\\n")
+    while True:
+        real(unit, version)
+executors.execute_checked = announced
+assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+print("handler-installed", flush=True)
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+DASK_GRID = """
+domains = ["HG"]
+approaches = ["IL"]
+runs = 4
+episodes = 300
+window = 100
+seed = 7
+[factors]
+step_cap = [250, 1000]
+"""
+
+
+@pytest.mark.parametrize("to", ["parent", "group"])
+def test_ctrl_c_under_dask_local_is_quick_and_quiet(tmp_path, to):
+    pytest.importorskip("distributed")
+    grid = tmp_path / "grid.toml"
+    grid.write_text(DASK_GRID)
+    out = tmp_path / "swept"
+    child = subprocess.Popen(
+        [sys.executable, "-c", READY_DASK, "sweep", str(grid), "--out", str(out)]
+        + ["--jobs", "2", "--dask", "local"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_interrupts,
+        start_new_session=True,
+    )
+    try:
+        lines = _read_until(child, "worker-running", 2)
+        assert lines[0] == "handler-installed", lines
+        start = time.monotonic()
+        if to == "group":  # as a terminal's Ctrl-C: to the command and its workers
+            os.killpg(child.pid, signal.SIGINT)
+        else:
+            child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=120)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(child.pid, signal.SIGKILL)
+        child.wait()
+    elapsed = time.monotonic() - start
+    assert child.returncode == 130, err
+    assert elapsed < CTRL_C_LIMIT, f"took {elapsed:.1f} s to stop"
+    # no worker tracebacks and none of Dask's warnings while it closes (the nannies waited
+    # 4 s per busy worker, saying so, before they killed it)
+    assert "Traceback" not in err and " - WARNING - " not in err and " - ERROR - " not in err, err
+    assert err.strip().splitlines()[-1].startswith("coordlearn: interrupted; the finished cells")
+
+
 # ------------------------------------------------------------------ 5. sizes
 
 

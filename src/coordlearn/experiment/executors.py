@@ -6,7 +6,12 @@ loaded other code than the sweep that computed the run keys is refused.
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import os
+import signal
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.protocol import RunSummary, Task, execute
@@ -93,10 +98,48 @@ def _dask_results(
         ]
         for fut in as_completed(futures):
             yield from fut.result()
-    finally:
+    except BaseException:
+        # Ctrl-C (or a failure): stop at once and quietly.  The nannies would wait 4 s for
+        # each worker busy in a compiled loop, logging warnings as they go; our own local
+        # workers are killed instead (by their process ids) and the closing is not logged.
+        with _quiet_distributed():
+            if cluster is not None:
+                _kill_workers(cluster)
+            with contextlib.suppress(Exception):
+                client.close(timeout=1)
+            if cluster is not None:
+                with contextlib.suppress(Exception):
+                    cluster.close(timeout=1)
+        raise
+    else:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextlib.contextmanager
+def _quiet_distributed() -> Iterator[None]:
+    """Silence Dask's loggers while a cluster is torn down after Ctrl-C."""
+    names = ["distributed", "tornado", "asyncio"]
+    names += [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+def _kill_workers(cluster: Any) -> None:
+    """Kill the worker processes of our own local cluster, by their process ids."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        pid = getattr(getattr(getattr(nanny, "process", None), "process", None), "pid", None)
+        if isinstance(pid, int) and pid > 0:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
 
 
 def check_dask(dask: str | None) -> None:
