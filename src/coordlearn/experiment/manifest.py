@@ -39,8 +39,8 @@ import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.output import MARKER, RESULT_FILES, OutputError, exchange, ours
-from coordlearn.experiment.run_keys import SweepError
 
 #: The manifest's file name and columns.
 MANIFEST_FILE = "MANIFEST.csv"

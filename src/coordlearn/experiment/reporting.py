@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import load_domain
+from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
 from coordlearn.experiment.output import RESULT_FILES, OutputError, ResultFolder
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult, RunSummary
 from coordlearn.paths import paper_tables_csv
@@ -271,10 +272,7 @@ def write_results(
         "transitions.csv": transitions_frame(trajectories),
     }
     paths = [write_file(folder, name, csv_text(frame)) for name, frame in frames.items()]
-    # the manifest of the set, swapped in with it (imported here: it imports this module's
-    # importers)
-    from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
-
+    # the manifest of the set, swapped in with it
     entries = {name: entry(name, folder.path(name).read_bytes()) for name in frames}
     paths.append(write_file(folder, MANIFEST_FILE, manifest_bytes(entries).decode("ascii")))
     folder.commit()

@@ -24,15 +24,11 @@ import pandas as pd
 import coordlearn
 from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain
+from coordlearn.experiment.errors import SweepError  # (defined below the store's modules)
 from coordlearn.experiment.readings import LITERAL, Reading
 from coordlearn.experiment.reporting import write_csv_atomic
 from coordlearn.learners import get_spec
 from coordlearn.params import Parameters
-
-
-class SweepError(ValueError):
-    """A bad grid file or sweep argument; the message is one line naming the file and key."""
-
 
 #: Setting this environment variable pins the code version of :func:`code_version`: for a
 #: change known to leave every number as it was (a comment), so that stored runs stay valid,
