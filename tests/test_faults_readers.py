@@ -186,6 +186,14 @@ def test_identify_refuses_tables_its_manifest_does_not_prove(tmp_path, capsys):
     assert "no MANIFEST.csv proves what it holds" in one_error(capsys)
 
 
+@pytest.mark.parametrize("episodes", ["2", "2000"])
+def test_identify_names_the_flag_of_too_few_episodes(tmp_path, capsys, episodes):
+    out = tmp_path / "study"
+    assert cli.main(["identify", "--runs", "2", "--episodes", episodes, "--out", str(out)]) == 2
+    assert "--episodes must be above 2000" in one_error(capsys)
+    assert not out.exists()
+
+
 def test_identify_pool_refuses_an_unwritable_out(capsys):
     assert cli.main(["identify", "--stage", "pool", "--out", "/proc/coordlearn-nowhere/x"]) == 2
     assert "cannot write to /proc/coordlearn-nowhere/x" in one_error(capsys)

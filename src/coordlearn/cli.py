@@ -294,6 +294,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             from coordlearn.experiment.output import claim
 
             check_counts(args)
+            window = Parameters().averaged_episodes  # the study averages the paper's window
+            if args.stage != "pool" and args.episodes <= window:
+                raise UsageError(
+                    f"--episodes must be above {window} (the averaged last episodes of the "
+                    f"paper's protocol, which the study keeps), got {args.episodes}"
+                )
             with claim(args.out, STUDY_FILES) as target:  # one study writes a folder at a time
                 args.out = str(target)
                 return identify_main(args)
