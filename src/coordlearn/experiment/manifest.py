@@ -263,26 +263,14 @@ def verify(folder: str | Path, rebuild: str | None = None) -> bool:
     return (folder / MANIFEST_FILE).exists()
 
 
-_VERIFIED: dict[Path, tuple[tuple[str, int, int, int], ...]] = {}
-
-
 def verified(folder: str | Path) -> Path:
     """``folder`` for a reader, its files checked against its manifest first when it has one
     (:func:`verify`: ManifestError naming a changed file and the command that rebuilds it);
-    a folder without a manifest is returned as it is.  The check is made again whenever a
-    file's size, time or inode has changed since it last passed."""
+    a folder without a manifest is returned as it is.  Checked at every call (a result
+    folder hashes in milliseconds), so an edit between two reads is never missed."""
     folder = Path(folder)
-    if not (folder / MANIFEST_FILE).exists():
-        return folder
-    stamp = []
-    for name in (*DATA_FILES, MANIFEST_FILE):
-        with contextlib.suppress(OSError):
-            info = os.stat(folder / name)
-            stamp.append((name, info.st_ino, info.st_size, info.st_mtime_ns))
-    key, now = folder.resolve(), tuple(stamp)
-    if _VERIFIED.get(key) != now:
+    if (folder / MANIFEST_FILE).exists():
         verify(folder)
-        _VERIFIED[key] = now
     return folder
 
 
