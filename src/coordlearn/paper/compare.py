@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
+from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper.claims.base import cell_value
 from coordlearn.paper.classroom import results_dir
@@ -24,11 +25,11 @@ READING_NAMES = ("literal", "identified")
 
 def load_summary(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
     """The ``summary.csv`` of a reading (by default the committed one)."""
-    return pd.read_csv(Path(folder or results_dir(reading)) / "summary.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "summary.csv")
 
 
 def load_degrees(reading: str, folder: str | Path | None = None) -> pd.DataFrame:
-    return pd.read_csv(Path(folder or results_dir(reading)) / "independent_degrees.csv")
+    return pd.read_csv(verified(Path(folder or results_dir(reading))) / "independent_degrees.csv")
 
 
 def _pm(value: float, half: float, digits: int = 2) -> str:
