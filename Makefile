@@ -57,7 +57,7 @@ mutation: $(BIN)/.installed
 	$(BIN)/python scripts/mutation_check.py
 
 # mutmut on the pure-Python modules ([tool.mutmut] in pyproject.toml) and its kill rate: the
-# full check, about an hour on two cores (not run by CI).
+# full check, about half an hour on two cores (not run by CI).
 mutmut: $(BIN)/.installed
 	rm -rf mutants
 	COORDLEARN_DATA=$(CURDIR)/data $(BIN)/mutmut run --max-children $(JOBS) > mutants.log 2>&1 || true
