@@ -14,7 +14,7 @@ from coordlearn.experiment.carry import CarryError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.reporting import write_csv_atomic
 from coordlearn.experiment.run_keys import legacy_run_key, run_key
-from coordlearn.experiment.run_store import read_degrees, read_runs, read_summary
+from coordlearn.experiment.run_rows import read_degrees, read_runs, read_summary
 from coordlearn.experiment.sweep import run_sweep
 
 OLD, NEW = "0" * 16, "1" * 16  # two code versions, as code_version() reports them

@@ -23,11 +23,11 @@ import pandas as pd
 import pytest
 
 from coordlearn import cli
-from coordlearn.experiment import carry, grid_file, manifest, run_keys, run_store, sweep
+from coordlearn.experiment import carry, grid_file, manifest, run_keys, run_rows, run_store, sweep
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.manifest import MANIFEST_FILE, ManifestError
 from coordlearn.experiment.run_keys import SweepError
-from coordlearn.experiment.run_store import read_degrees, read_runs
+from coordlearn.experiment.run_rows import read_degrees, read_runs
 from coordlearn.experiment.sweep import run_sweep
 from coordlearn.paper.robust_claims import load_sweep
 
@@ -173,7 +173,7 @@ def test_a_reuse_of_a_damaged_folder_is_refused(stored, tmp_path, damage):
 def test_the_books_loaders_refuse_a_damaged_folder(stored, tmp_path, damage):
     out = copy(stored, tmp_path)
     DAMAGE[damage](out)
-    for load in (load_sweep, run_store.read_summary, run_store.cell_degrees):
+    for load in (load_sweep, run_rows.read_summary, run_store.cell_degrees):
         with pytest.raises(ManifestError) as err:
             load(out)
         one_line(str(err.value))

@@ -23,6 +23,7 @@ from coordlearn.experiment import (
     grid_readings,
     manifest,
     run_keys,
+    run_rows,
     run_store,
     sweep,
 )
@@ -30,7 +31,7 @@ from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED, reading_from_row
 from coordlearn.experiment.run_keys import SweepError, reading_id, run_key
-from coordlearn.experiment.run_store import read_runs
+from coordlearn.experiment.run_rows import read_runs
 from coordlearn.experiment.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -407,7 +408,7 @@ def test_one_go_writes_the_three_tables(one_go, small_grid):
     out, result = one_go
     assert result.complete and result.executed == 12 and (result.ran, result.reused) == (4, 0)
     runs = pd.read_csv(out / "runs.csv.gz")
-    assert tuple(runs.columns) == run_store.RUN_COLUMNS and len(runs) == 12
+    assert tuple(runs.columns) == run_rows.RUN_COLUMNS and len(runs) == 12
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.columns) == ["reading_id", *SUMMARY_COLUMNS, "run_key"]
     ids = [reading_id(r) for r in small_grid.readings()]

@@ -16,7 +16,7 @@ import pytest
 from coordlearn.experiment import manifest
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.run_keys import code_version, run_key, stored_code_version
-from coordlearn.experiment.run_store import LEGACY_FILES, RUNS_FILE, read_runs, read_summary
+from coordlearn.experiment.run_rows import LEGACY_FILES, RUNS_FILE, read_runs, read_summary
 
 SWEEPS = Path(__file__).resolve().parents[1] / "data" / "sweep"
 GRIDS = sorted(p for p in SWEEPS.glob("*.toml") if (SWEEPS / p.stem / RUNS_FILE).exists())

@@ -77,19 +77,18 @@ from coordlearn.experiment.run_keys import (
     run_key,
     stored_code_version,
 )
-from coordlearn.experiment.run_store import (
+from coordlearn.experiment.run_rows import (
     DEGREE_COLUMNS,
     DEGREES_FILE,
     LEGACY_FILES,
     RUNS_FILE,
-    code_version_bytes,
     degree_rows,
-    has_degrees,
     read_degrees,
     read_runs,
     read_summary,
     run_rows,
 )
+from coordlearn.experiment.run_store import code_version_bytes, has_degrees
 from coordlearn.learners import get_spec
 
 #: Cells per approach run again by default before any key is renamed.

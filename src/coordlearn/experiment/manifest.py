@@ -484,7 +484,7 @@ def seal(folder: str | Path) -> Path:
     readers (one row per run key and run, finite numbers, whole cells, the columns), then
     write its manifest.  For a folder written before manifests (the committed ones), never
     to hide damage: a file whose rows fail is refused and nothing is written."""
-    from coordlearn.experiment.run_store import check_rows  # the store imports this module
+    from coordlearn.experiment.run_rows import check_rows  # the rows module imports this one
 
     folder = Path(folder)
     _present(folder)

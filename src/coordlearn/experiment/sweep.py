@@ -105,16 +105,14 @@ from coordlearn.experiment.run_keys import (
     run_key,
     stored_code_version,
 )
+from coordlearn.experiment.run_rows import RUNS_FILE, read_runs, run_rows
 from coordlearn.experiment.run_store import (
-    RUNS_FILE,
     DegreeStore,
     RunStore,
     adopt,
     check_store,
     code_version_bytes,
     has_degrees,
-    read_runs,
-    run_rows,
     save,
 )
 

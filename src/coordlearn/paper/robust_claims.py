@@ -34,7 +34,8 @@ from coordlearn.env.domains import LARGE_DOMAINS, SMALL_DOMAINS
 from coordlearn.experiment.manifest import verified
 from coordlearn.experiment.readings import Reading, reading_from_row
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.experiment.run_store import cell_degrees, read_summary
+from coordlearn.experiment.run_rows import read_summary
+from coordlearn.experiment.run_store import cell_degrees
 from coordlearn.learners import approach_names
 from coordlearn.paper.claims import CLAIMS, Claim, Evidence, get_claim
 
