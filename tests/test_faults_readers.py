@@ -16,14 +16,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coordlearn import cli
+from coordlearn import cli, paths
 from coordlearn.experiment import identify
 from coordlearn.experiment import plausible as pl
 from coordlearn.experiment.manifest import ManifestError, verify, write_manifest
 from test_plausible import LONG, _write
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "data"
+#: the committed results ($COORDLEARN_DATA where it is set: a mutation run works in a copy)
+DATA = paths.data_dir()
 
 
 def one_error(capsys) -> str:
