@@ -6,6 +6,8 @@ that judges it."""
 
 from __future__ import annotations
 
+import pandas as pd
+
 from coordlearn.env.domains import SMALL_DOMAINS
 from coordlearn.paper.claims.base import Claim, Evidence, OnMaps, Threshold, lowest
 
@@ -34,8 +36,8 @@ def _why_degrees(e: Evidence, conflict: bool) -> str:
         return "no IDL degrees"
     parts = []
     for d in SMALL_DOMAINS:
-        g = xi[(xi["domain"] == d) & (xi["approach"] == "IDL") & (xi["robot"] == 1)]
-        dep = 1.0 - g.set_index("cell")["independent_degree"]
+        found = e.dependence(d)  # the evidence's own lookup (an empty map: an empty series)
+        dep = pd.Series(dtype=float) if found is None else found
         if conflict:
             cells = e.shared_cells(d)
             parts.append(
