@@ -33,8 +33,8 @@ import numpy as np  # noqa: E402
 
 from coordlearn.experiment.grid_file import load_grid  # noqa: E402
 from coordlearn.experiment.grid_readings import Grid  # noqa: E402
-from coordlearn.experiment.protocol import make_tasks  # noqa: E402
 from coordlearn.experiment.sweep import run_sweep  # noqa: E402
+from coordlearn.experiment.task import make_tasks  # noqa: E402
 from coordlearn.paths import data_dir  # noqa: E402
 
 

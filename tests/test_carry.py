@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coordlearn.experiment import carry, manifest, run_keys
+from coordlearn.experiment import carry, manifest, run_keys, run_store
 from coordlearn.experiment.carry import CarryError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.reporting import write_csv_atomic
@@ -89,7 +89,7 @@ def test_carried_runs_are_the_runs_the_new_code_would_store(stored, tmp_path, mo
 @pytest.mark.parametrize("version", [OLD, NEW])
 def test_a_folder_of_the_older_layout_is_converted(stored, tmp_path, monkeypatch, version):
     grid, old = stored
-    run_keys.write_code_version(old, version)  # (NEW: the layout alone is old, not the code)
+    run_store.write_code_version(old, version)  # (NEW: the layout alone is old, not the code)
     as_older_layout(grid, old, version)
     with pytest.raises(Exception, match="older layout"):
         run_sweep(load_grid(grid), old, progress=False)

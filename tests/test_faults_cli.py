@@ -298,15 +298,15 @@ def test_two_commands_at_once(tmp_path):
 READY_RUN = """
 import os, signal, sys
 from coordlearn import cli
-from coordlearn.experiment import protocol
-real = protocol.execute
+from coordlearn.experiment import executors
+real = executors.execute
 def announced(task):
     # one write of a whole line (atomic on a pipe): with print, two workers starting at once
     # once wrote "worker-runningworker-running" and the handshake missed a worker
     os.write(1, b"worker-running\\n")
     while True:
         real(task)
-protocol.execute = announced
+executors.execute = announced
 assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 print("handler-installed", flush=True)
 sys.exit(cli.main(sys.argv[1:]))
@@ -445,14 +445,20 @@ step_cap = [250, 1000]
 
 
 @pytest.mark.parametrize("to", ["parent", "group"])
-def test_ctrl_c_under_dask_local_is_quick_and_quiet(tmp_path, to):
-    pytest.importorskip("distributed")
+@pytest.mark.parametrize("where", ["dask", "pool"])
+def test_ctrl_c_of_a_sweep_is_quick_and_quiet(tmp_path, to, where):
+    # on a local Dask cluster, and on the fork pool that `run` uses too (one executor)
+    if where == "dask":
+        pytest.importorskip("distributed")
+        script, flags = READY_DASK, ["--dask", "local"]
+    else:
+        script, flags = READY_RUN, []
     grid = tmp_path / "grid.toml"
     grid.write_text(DASK_GRID)
     out = tmp_path / "swept"
     child = subprocess.Popen(
-        [sys.executable, "-c", READY_DASK, "sweep", str(grid), "--out", str(out)]
-        + ["--jobs", "2", "--dask", "local"],
+        [sys.executable, "-c", script, "sweep", str(grid), "--out", str(out), "--jobs", "2"]
+        + flags,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -10,8 +10,9 @@ import pytest
 
 from coordlearn.env.dynamics import EpisodeLog
 from coordlearn.experiment.metrics import mean_ci95, run_metrics
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, run_experiment, run_seeds
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, run_experiment
 from coordlearn.experiment.reporting import OUTPUT_FILES, paper_tables, write_results
+from coordlearn.experiment.task import run_seeds
 
 
 def test_run_seeds_are_spawned_independently_and_reproducibly():

@@ -127,6 +127,25 @@ def test_a_resumed_study_scores_exactly_as_one_run_in_one_go(tmp_path):
     ).read_bytes()
 
 
+def test_the_committed_study_runs_again_from_its_stored_runs_alone(tmp_path, monkeypatch):
+    # every run of every candidate (the grid, the second round, the robot-cell stage) is
+    # stored under the run key that `coordlearn identify` computes today, so running the
+    # study again on its own folder computes nothing and writes the same tables
+    import shutil
+
+    from coordlearn.experiment import identify
+
+    def no_runs(*_args, **_kwargs):
+        raise AssertionError("the study ran a run that its folder should hold")
+
+    folder = tmp_path / "identification"
+    shutil.copytree(STUDY, folder)
+    monkeypatch.setattr(identify, "run_tasks", no_runs)
+    identify.run_study(folder, runs=25, episodes=10_000, seed=0, stage="all")
+    for name in ("runs.csv", "readings.csv", "rows.csv", "cells.csv", "identified.csv"):
+        assert (folder / name).read_bytes() == (STUDY / name).read_bytes(), name
+
+
 def test_the_study_tables_are_read_back():
     readings = load_identification("readings")
     assert candidate_of(readings, LITERAL.dynamics) == "literal"

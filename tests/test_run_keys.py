@@ -18,13 +18,15 @@ def test_the_number_modules_are_the_protocol_and_what_it_imports():
     assert learners <= modules
     env = {f"env/{p.name}" for p in (SRC / "env").glob("*.py")}
     assert env <= modules
-    for name in ("experiment/protocol.py", "experiment/metrics.py", "experiment/readings.py"):
+    for name in ("experiment/task.py", "experiment/metrics.py", "experiment/readings.py"):
         assert name in modules
     for name in ("params.py", "compiled.py", "open_points.py"):
         assert name in modules
     # what only stores, shows or orchestrates the numbers is not part of it
     for name in (
         "experiment/sweep.py",
+        "experiment/protocol.py",
+        "experiment/executors.py",
         "experiment/run_keys.py",
         "experiment/run_store.py",
         "experiment/carry.py",

@@ -24,9 +24,9 @@ import pytest
 
 from coordlearn import cli
 from coordlearn.experiment import carry, grid_file, manifest, run_keys, run_rows, run_store, sweep
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.manifest import MANIFEST_FILE, ManifestError
-from coordlearn.experiment.run_keys import SweepError
 from coordlearn.experiment.run_rows import read_degrees, read_runs
 from coordlearn.experiment.sweep import run_sweep
 from coordlearn.paper.robust_claims import load_sweep
@@ -182,7 +182,7 @@ def test_the_books_loaders_refuse_a_damaged_folder(stored, tmp_path, damage):
 @pytest.mark.parametrize("damage", ["duplicated line", "edited value", "duplicated degree"])
 def test_carry_refuses_a_damaged_folder(stored, tmp_path, monkeypatch, capsys, damage):
     out = copy(stored, tmp_path)
-    run_keys.write_code_version(out, "0" * 16)  # as if the code had changed since ...
+    run_store.write_code_version(out, "0" * 16)  # as if the code had changed since ...
     manifest.seal(out)  # ... and the folder were whole
     DAMAGE[damage](out)
     before = state(tmp_path)

@@ -27,12 +27,14 @@ from coordlearn.experiment import (
     run_store,
     sweep,
 )
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.grid_file import load_grid
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, make_tasks
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS
 from coordlearn.experiment.readings import FIRST_IDENTIFIED, IDENTIFIED, reading_from_row
-from coordlearn.experiment.run_keys import SweepError, reading_id, run_key
+from coordlearn.experiment.run_keys import reading_id, run_key
 from coordlearn.experiment.run_rows import read_runs
 from coordlearn.experiment.sweep import run_sweep
+from coordlearn.experiment.task import make_tasks
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "data" / "sweep" / "example.toml"
@@ -528,7 +530,7 @@ def test_a_foreign_runs_file_is_refused(small_grid, tmp_path, compressed):
     store.write_bytes(gzip.compress(text.encode()) if compressed else text.encode())
     with pytest.raises(SweepError, match="no code_version.csv beside it"):
         run_sweep(small_grid, tmp_path, progress=False)
-    run_keys.write_code_version(tmp_path)
+    run_store.write_code_version(tmp_path)
     with pytest.raises(SweepError, match="no MANIFEST.csv proves what it holds"):
         run_sweep(small_grid, tmp_path, progress=False)
     with pytest.raises(SweepError, match="not a sweep's runs file"):  # nor can it be certified
@@ -537,7 +539,7 @@ def test_a_foreign_runs_file_is_refused(small_grid, tmp_path, compressed):
 
 def test_a_folder_of_other_code_or_of_the_older_layout_is_refused(small_grid, tmp_path):
     run_sweep(small_grid, tmp_path / "a", progress=False, limit=1)
-    run_keys.write_code_version(tmp_path / "a", "0" * 16)  # as if the code had changed since
+    run_store.write_code_version(tmp_path / "a", "0" * 16)  # as if the code had changed since
     with pytest.raises(SweepError, match=r"code version 0{16}, the package is .*carry them"):
         run_sweep(small_grid, tmp_path / "a", progress=False)
     (tmp_path / "b").mkdir()

@@ -187,17 +187,17 @@ def _run_cells(
     approaches: list[str],
     trajectory_domains: set[str] | None,
 ) -> int:
+    from coordlearn.experiment.executors import run_tasks
     from coordlearn.experiment.output import ResultFolder
     from coordlearn.experiment.protocol import (
         ExperimentResult,
         available_memory,
-        make_tasks,
         memory_needed,
-        run_tasks,
         summarise,
     )
     from coordlearn.experiment.readings import get_reading
     from coordlearn.experiment.reporting import write_results
+    from coordlearn.experiment.task import make_tasks
 
     check_counts(args)
     params = _params(args)

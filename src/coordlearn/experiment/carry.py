@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.grid_readings import Grid
 from coordlearn.experiment.manifest import (
@@ -66,12 +67,10 @@ from coordlearn.experiment.manifest import (
     verify,
 )
 from coordlearn.experiment.output import OutputError, claim
-from coordlearn.experiment.protocol import RunSummary, execute, make_tasks
 from coordlearn.experiment.readings import LITERAL, resolve
 from coordlearn.experiment.reporting import csv_bytes, csv_text, write_csv_atomic
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
-    SweepError,
     code_version,
     legacy_run_key,
     run_key,
@@ -89,6 +88,7 @@ from coordlearn.experiment.run_rows import (
     run_rows,
 )
 from coordlearn.experiment.run_store import code_version_bytes, has_degrees
+from coordlearn.experiment.task import RunSummary, execute, make_tasks
 from coordlearn.learners import get_spec
 
 #: Cells per approach run again by default before any key is renamed.

@@ -1,21 +1,27 @@
-"""Where a sweep's runs run: in this process, on worker processes (joblib) or on Dask.
+"""Where runs run: in this process, on worker processes (a fork pool) or on Dask.
 
-The numbers are the same wherever a run runs (they depend on its seed only); a worker that
-loaded other code than the sweep that computed the run keys is refused.
+One executor for every command: :func:`results` runs units of tasks (lists of task indices,
+the runs of one sweep cell a few at a time) and gives (index, result) as they finish;
+:func:`run_tasks` (``run``, ``reproduce``, the book, the identification study) is the same
+with one task a unit and the results in task order.  The numbers are the same wherever a run
+runs (they depend on its seed only); a Dask worker that loaded other code than the process
+that computed the run keys is refused.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
+import multiprocessing as mp
 import os
 import signal
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.protocol import RunSummary, Task, execute
-from coordlearn.experiment.run_keys import SweepError, code_version
+from coordlearn.experiment.errors import SweepError
+from coordlearn.experiment.run_keys import code_version
+from coordlearn.experiment.task import RunSummary, Task, execute
 from coordlearn.learners import get_spec
 
 #: The most runs of one cell that go to a worker in one call: a screen's cells are short
@@ -35,39 +41,90 @@ def execute_checked(unit: Sequence[tuple[int, Task]], version: str) -> list[tupl
             f"a worker runs code version {mine}, the sweep {version}: the package's sources "
             "changed during the sweep or differ between machines; run the sweep again"
         )
-    return [(index, execute(task)) for index, task in unit]
+    return _run_unit(unit)
 
 
-def _cost_hint(task: Task) -> float:
+def cost_hint(task: Task) -> float:
+    """The registry's cost hint of a task's run (its approach on its map's size): the order
+    in which runs are handed out, longest first, so that no worker ends alone."""
     return get_spec(task.approach).cost(load_domain(task.domain).n_cells)
 
 
 def results(
-    tasks: Sequence[Task], units: Sequence[Sequence[int]], jobs: int, dask: str | None
+    tasks: Sequence[Task],
+    units: Sequence[Sequence[int]],
+    jobs: int,
+    dask: str | None = None,
+    isolate: bool = False,
 ) -> Iterator[tuple[int, RunSummary]]:
-    """(task index, result) as the runs finish, in this process, on ``jobs`` processes or on
-    Dask, each of the ``units`` (lists of task indices) in one call of a worker; the numbers
-    are the same wherever a run runs (they depend on its seed only)."""
+    """(task index, result) as the runs finish: in this process, on ``jobs`` worker processes
+    or on Dask, each of the ``units`` (lists of task indices) in one call of a worker.
+
+    With one job (or one unit) the runs execute in this process, unless ``isolate``: then (as
+    always with more jobs) they run in worker processes, and Ctrl-C terminates the workers at
+    once, even inside a long compiled loop, instead of waiting for them.
+    """
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
     # The longest units first (JSAL on the large maps), so that no worker ends alone.
     work = [[(i, tasks[i]) for i in unit] for unit in units]
-    work.sort(key=lambda unit: -sum(_cost_hint(t) for _, t in unit))
+    work.sort(key=lambda unit: -sum(cost_hint(t) for _, t in unit))
     if dask is not None:
         yield from _dask_results(work, jobs, dask)
-    elif jobs == 1 or len(work) <= 1:
+    elif (jobs == 1 or len(work) <= 1) and not isolate:
         for unit in units:
             for i in unit:
                 yield i, execute(tasks[i])
     else:
-        import joblib  # type: ignore[import-untyped]
+        yield from _pool_results(work, max(1, min(jobs, len(work))))
 
-        # loky keeps its worker processes between calls, so each compiles (or loads from
-        # Numba's cache) the loops once; results come back as they finish
-        parallel = joblib.Parallel(
-            n_jobs=min(jobs, len(work)), backend="loky", return_as="generator_unordered"
-        )
-        version = code_version()
-        for done in parallel(joblib.delayed(execute_checked)(unit, version) for unit in work):
+
+def run_tasks(
+    tasks: Sequence[Task],
+    jobs: int = 1,
+    progress: Callable[[RunSummary], None] | None = None,
+    isolate: bool = False,
+) -> list[RunSummary]:
+    """Run tasks on ``jobs`` processes (:func:`results`, one task a unit); the results come
+    back in task order, and ``progress`` is called with each as it finishes."""
+    done: list[RunSummary | None] = [None] * len(tasks)
+    for i, summary in results(tasks, [[i] for i in range(len(tasks))], jobs, isolate=isolate):
+        done[i] = summary
+        if progress:
+            progress(summary)
+    return [r for r in done if r is not None]
+
+
+def _ignore_interrupts() -> None:
+    # Ctrl-C goes to the whole process group: the parent alone answers it (by terminating the
+    # workers), so the workers print no tracebacks of their own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_unit(unit: Sequence[tuple[int, Task]]) -> list[tuple[int, RunSummary]]:
+    return [(index, execute(task)) for index, task in unit]
+
+
+def _pool_results(
+    work: Sequence[Sequence[tuple[int, Task]]], workers: int
+) -> Iterator[tuple[int, RunSummary]]:
+    # Import every approach's module before forking, so that all workers run the code this
+    # process loaded (and computed the run keys with), even if the files change meanwhile.
+    for unit in work:
+        for _, task in unit:
+            task.reading.approach(task.approach)
+    pool = mp.get_context("fork").Pool(workers, initializer=_ignore_interrupts)
+    try:
+        for done in pool.imap_unordered(_run_unit, work):
             yield from done
+        pool.close()
+    except BaseException:
+        # Ctrl-C, a failed run, or a caller that stops reading: the pending work is
+        # cancelled at once
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
 
 
 def _dask_results(
@@ -151,4 +208,4 @@ def check_dask(dask: str | None) -> None:
         )
 
 
-__all__ = ["BATCH_RUNS", "check_dask", "execute_checked", "results"]
+__all__ = ["BATCH_RUNS", "check_dask", "cost_hint", "execute_checked", "results", "run_tasks"]

@@ -3,7 +3,7 @@
 A grid file names the domains, the approaches, the protocol (``runs``, ``episodes``,
 ``window``, ``seed``), the base reading and what varies (see
 :mod:`coordlearn.experiment.sweep` for the modes and keys).  :func:`load_grid` reads and
-checks it (every mistake is one :class:`~coordlearn.experiment.run_keys.SweepError` naming the
+checks it (every mistake is one :class:`~coordlearn.experiment.errors.SweepError` naming the
 file, the key and the problem) and returns the sweep as a
 :class:`~coordlearn.experiment.grid_readings.Grid`, whose readings
 :mod:`coordlearn.experiment.grid_readings` builds.
@@ -22,6 +22,7 @@ from typing import Any
 
 from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.grid_readings import Factor, Grid, with_values
 from coordlearn.experiment.readings import (
     LITERAL,
@@ -32,7 +33,6 @@ from coordlearn.experiment.readings import (
     option_groups,
     resolve,
 )
-from coordlearn.experiment.run_keys import SweepError
 from coordlearn.learners import get_spec
 from coordlearn.open_points import OpenPoint
 from coordlearn.small_files import FileRefused, read_small_file

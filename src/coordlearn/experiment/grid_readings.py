@@ -18,8 +18,9 @@ from typing import Any
 
 from coordlearn.env.domains import DOMAIN_NAMES, load_domain
 from coordlearn.experiment.design import latin_hypercube
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.readings import MAP_FIELDS, Reading, get_reading
-from coordlearn.experiment.run_keys import SweepError, reading_id
+from coordlearn.experiment.run_keys import reading_id
 from coordlearn.params import Parameters
 
 

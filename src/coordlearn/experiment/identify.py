@@ -32,7 +32,6 @@ paper's with the z values) and ``cells.csv`` (the robot-cell candidates).  Runs 
 
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 from collections.abc import Sequence
@@ -46,6 +45,8 @@ from tqdm import tqdm
 
 from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import DOMAIN_NAMES
+from coordlearn.experiment.errors import SweepError
+from coordlearn.experiment.executors import run_tasks
 from coordlearn.experiment.manifest import (
     MANIFEST_FILE,
     STUDY_ONLY_FILES,
@@ -54,7 +55,6 @@ from coordlearn.experiment.manifest import (
     verify,
 )
 from coordlearn.experiment.metrics import summarise_frame
-from coordlearn.experiment.protocol import RunSummary, make_tasks, run_tasks
 from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row
 from coordlearn.experiment.reporting import (
     check_writable,
@@ -62,7 +62,8 @@ from coordlearn.experiment.reporting import (
     paper_tables,
     run_row,
 )
-from coordlearn.experiment.run_keys import SweepError
+from coordlearn.experiment.run_keys import run_key
+from coordlearn.experiment.task import RunSummary, make_tasks
 from coordlearn.params import Parameters
 from coordlearn.paths import identification_dir
 
@@ -82,13 +83,6 @@ BASE = LITERAL.dynamics.replace(
 )
 
 
-# Fields added after the study's first runs, with the values those runs had.
-_LEGACY_DEFAULTS = {"baseline_trace": False, "action_noise": 0.0}
-#: Fields added after the whole study was run: left out of its rows while at these values,
-#: so that the committed study reads (and re-runs) exactly as it was written.
-_AFTER_STUDY = {"action_noise": 0.0}
-
-
 @dataclass(frozen=True)
 class Candidate:
     """One reading of the grid."""
@@ -99,29 +93,6 @@ class Candidate:
 
     def reading(self) -> Reading:
         return Reading(self.name, self.dynamics, dict(self.robot_cells))
-
-    def run_key(self, params: Parameters, seed: int, domain: str) -> str:
-        """Identifies the runs of one domain (Step's metric does not change the runs)."""
-        # only the fields that differ from the defaults, so that a new field (with a default
-        # that keeps the old behaviour) does not invalidate the runs already stored
-        dyn = {
-            k: v
-            for k, v in asdict(self.dynamics).items()
-            if k != "step_metric" and (k not in _LEGACY_DEFAULTS or v != _LEGACY_DEFAULTS[k])
-        }
-        blob = json.dumps(
-            [
-                dyn,
-                self.robot_cells.get(domain),
-                params.runs,
-                params.episodes,
-                params.averaged_episodes,
-                seed,
-                domain,
-            ],
-            sort_keys=True,
-        )
-        return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
 
 def grid_candidates() -> list[Candidate]:
@@ -202,14 +173,24 @@ class Study:
         )
 
     def evaluate(self, cand: Candidate, domains: tuple[str, ...] = DOMAIN_NAMES) -> pd.DataFrame:
-        """The per-run table of ``cand`` on ``domains`` (IL and JSAL), running what is missing."""
-        keys = {d: cand.run_key(self.params, self.seed, d) for d in domains}
-        missing = [d for d in domains if not (self.runs["key"] == keys[d]).any()]
+        """The per-run table of ``cand`` on ``domains`` (IL and JSAL), running what is missing.
+
+        The runs of a cell are stored under the sweeps' run key
+        (:func:`~coordlearn.experiment.run_keys.run_key`), which names what determines their
+        numbers, so that a run is reused exactly when it would come out the same."""
+        reading = cand.reading()
+        keys = {
+            (d, a): run_key(reading, d, a, self.params, self.seed)
+            for d in domains
+            for a in BASELINES
+        }
+        stored = set(self.runs["key"])
+        missing = [d for d in domains if any(keys[d, a] not in stored for a in BASELINES)]
         if missing:
             tasks = make_tasks(
                 missing,
                 BASELINES,
-                cand.reading(),
+                reading,
                 self.params,
                 self.seed,
                 samples=0,
@@ -229,7 +210,11 @@ class Study:
 
                 results = run_tasks(tasks, self.jobs, tick)
             new = pd.DataFrame(
-                [{"key": keys[r.domain], "candidate": cand.name, **run_row(r)} for r in results],
+                [
+                    {"key": keys[r.domain, r.approach], "candidate": cand.name, **run_row(r)}
+                    for r in results
+                    if keys[r.domain, r.approach] not in stored
+                ],
                 columns=self.RUN_COLUMNS,
             )
             runs = pd.concat([self.runs, new], ignore_index=True) if len(self.runs) else new
@@ -237,8 +222,7 @@ class Study:
             # score from what is stored (6 significant digits), not from the unrounded runs
             # in memory: a resumed study then gives the same scores as one run in one go
             self.runs = read_study_table(self.out, "runs.csv", self.RUN_COLUMNS)
-        mine = self.runs[self.runs["key"].isin(list(keys.values()))]
-        return mine
+        return self.runs[self.runs["key"].isin(list(keys.values()))]
 
     def score(self, cand: Candidate, domains: tuple[str, ...] = DOMAIN_NAMES) -> pd.DataFrame:
         summary = summarise_frame(
@@ -252,13 +236,7 @@ class Study:
 
 def _config_row(cand: Candidate) -> dict[str, object]:
     row: dict[str, object] = {"candidate": cand.name}
-    row.update(
-        {
-            k: v
-            for k, v in asdict(cand.dynamics).items()
-            if k not in _AFTER_STUDY or v != _AFTER_STUDY[k]
-        }
-    )
+    row.update(asdict(cand.dynamics))
     row["robot_cells"] = json.dumps(cand.robot_cells, sort_keys=True) if cand.robot_cells else ""
     return row
 

@@ -26,7 +26,8 @@ import pandas as pd
 from coordlearn.env.domains import load_domain
 from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
 from coordlearn.experiment.output import RESULT_FILES, OutputError, ResultFolder
-from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult, RunSummary
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
+from coordlearn.experiment.task import RunSummary
 from coordlearn.paths import paper_tables_csv
 
 #: The files of a result folder (:mod:`coordlearn.experiment.output` writes them as one set).
@@ -95,7 +96,7 @@ def summary_frame(result: ExperimentResult) -> pd.DataFrame:
 
 def run_row(r: RunSummary) -> dict[str, object]:
     """One run's measures and counts as a row: the one flattening of a
-    :class:`~coordlearn.experiment.protocol.RunSummary` that ``runs.csv``, the identification
+    :class:`~coordlearn.experiment.task.RunSummary` that ``runs.csv``, the identification
     study and the sweeps all take their columns from (both Step metrics are among the
     ``extras``, as ``steps_max`` and ``steps_mean``)."""
     return {

@@ -24,9 +24,8 @@ import pandas as pd
 import coordlearn
 from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain
-from coordlearn.experiment.errors import SweepError  # (defined below the store's modules)
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.readings import LITERAL, Reading
-from coordlearn.experiment.reporting import write_csv_atomic
 from coordlearn.learners import get_spec
 from coordlearn.params import Parameters
 
@@ -51,10 +50,10 @@ def _departures(values: dict[str, Any], literal: dict[str, Any]) -> dict[str, An
     return {k: v for k, v in values.items() if k not in literal or v != literal[k]}
 
 
-#: Where the code that determines a run's numbers starts: :func:`protocol.execute` computes
+#: Where the code that determines a run's numbers starts: :func:`task.execute` computes
 #: every run of ``run``, ``reproduce`` and every sweep cell.  The rest of that code is what it
 #: imports (:func:`number_modules`); everything else only moves or shows the numbers.
-NUMBER_ROOT = "coordlearn.experiment.protocol"
+NUMBER_ROOT = "coordlearn.experiment.task"
 
 
 def _module_file(root: Path, module: str) -> Path | None:
@@ -147,12 +146,6 @@ def _source_digest() -> str:
 CODE_VERSION_FILE = "code_version.csv"
 
 
-def write_code_version(folder: Path, version: str | None = None) -> None:
-    """Write ``code_version.csv`` (one column, one row: the current code version)."""
-    frame = pd.DataFrame({"code_version": [code_version() if version is None else version]})
-    write_csv_atomic(frame, folder / CODE_VERSION_FILE)
-
-
 def stored_code_version(folder: Path) -> str | None:
     """The code version named by ``folder/code_version.csv``, or None if there is none."""
     path = folder / CODE_VERSION_FILE
@@ -242,11 +235,9 @@ __all__ = [
     "CODE_VERSION_FILE",
     "NUMBER_ROOT",
     "number_modules",
-    "SweepError",
     "code_version",
     "legacy_run_key",
     "reading_id",
     "run_key",
     "stored_code_version",
-    "write_code_version",
 ]

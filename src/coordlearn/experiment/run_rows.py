@@ -16,19 +16,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.manifest import (
     DATA_FILES,
     MANIFEST_FILE,
     repair_command,
     verify,
 )
-from coordlearn.experiment.protocol import RunSummary
 from coordlearn.experiment.reporting import run_row
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
-    SweepError,
     stored_code_version,
 )
+from coordlearn.experiment.task import RunSummary
 
 #: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
 #: the runs of a key are stored together), ``reading_id`` the first reading that needed them.

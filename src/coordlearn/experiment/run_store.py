@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.manifest import (
     DATA_FILES,
     ManifestError,
@@ -32,11 +33,9 @@ from coordlearn.experiment.manifest import (
     repair_command,
     verify,
 )
-from coordlearn.experiment.protocol import RunSummary
-from coordlearn.experiment.reporting import csv_bytes
+from coordlearn.experiment.reporting import csv_bytes, write_csv_atomic
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
-    SweepError,
     code_version,
     stored_code_version,
 )
@@ -50,6 +49,7 @@ from coordlearn.experiment.run_rows import (
     read_runs,
     read_summary,
 )
+from coordlearn.experiment.task import RunSummary
 from coordlearn.learners import get_spec
 
 
@@ -118,6 +118,15 @@ def code_version_bytes(version: str | None = None) -> bytes:
     """The bytes of ``code_version.csv`` naming ``version`` (by default the current one)."""
     frame = pd.DataFrame({"code_version": [code_version() if version is None else version]})
     return csv_bytes(frame, CODE_VERSION_FILE)
+
+
+def write_code_version(folder: Path, version: str | None = None) -> None:
+    """Write ``folder/code_version.csv`` naming ``version`` (by default the current one) on
+    its own, without the folder's manifest (:func:`save` writes it with the runs)."""
+    write_csv_atomic(
+        pd.DataFrame({"code_version": [code_version() if version is None else version]}),
+        folder / CODE_VERSION_FILE,
+    )
 
 
 class RunStore:
@@ -326,4 +335,5 @@ __all__ = [
     "current_store",
     "has_degrees",
     "save",
+    "write_code_version",
 ]

@@ -50,8 +50,9 @@ key), and :func:`~coordlearn.experiment.run_store.cell_degrees` gives them per c
 grid: Fig. 7's claims are judged on them across readings.
 
 **Where the runs run** (:mod:`~coordlearn.experiment.executors`): in this process, on
-``jobs`` worker processes (joblib) or on a Dask cluster, the runs of a cell a few at a time
-(:data:`~coordlearn.experiment.executors.BATCH_RUNS`) in one call of a worker.
+``jobs`` worker processes (a fork pool, as for ``run``) or on a Dask cluster, the runs of a
+cell a few at a time (:data:`~coordlearn.experiment.executors.BATCH_RUNS`) in one call of a
+worker.
 
 **Outputs are deterministic.**  Runs are stored cell by cell (atomically, every few seconds
 and whenever the sweep stops, even by an interruption; gzip with a fixed header), the run
@@ -84,23 +85,16 @@ import pandas as pd
 from tqdm import tqdm
 
 from coordlearn.experiment import manifest
+from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.executors import BATCH_RUNS, check_dask, results
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.grid_readings import Grid
 from coordlearn.experiment.metrics import summarise_frame
-from coordlearn.experiment.protocol import (
-    SUMMARY_COLUMNS,
-    RunSummary,
-    Task,
-    available_memory,
-    memory_needed,
-    run_seeds,
-)
+from coordlearn.experiment.protocol import SUMMARY_COLUMNS, available_memory, memory_needed
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import check_writable, csv_bytes
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
-    SweepError,
     reading_id,
     run_key,
     stored_code_version,
@@ -115,6 +109,7 @@ from coordlearn.experiment.run_store import (
     has_degrees,
     save,
 )
+from coordlearn.experiment.task import RunSummary, Task, run_seeds
 
 # How often finished cells are written to the run store while a sweep goes on: rewriting the
 # whole file after every cell would cost more than the runs in a large sweep of short cells.
@@ -218,7 +213,7 @@ def run_sweep(
     Args:
         grid: the sweep (:func:`load_grid`).
         out: the output folder; its stored runs are reused (a sweep resumes).
-        jobs: worker processes (joblib), or Dask workers with ``dask="local"``.
+        jobs: worker processes (a fork pool), or Dask workers with ``dask="local"``.
         dask: None (this machine), ``"local"`` (a local Dask cluster of ``jobs`` worker
             processes) or a scheduler's address (``tcp://host:8786``).
         progress: show a progress bar on stderr.
