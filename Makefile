@@ -44,12 +44,14 @@ lint: $(BIN)/.installed
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
-# Unit tests, the committed notebooks re-executed and compared (nbval), the pairing check.
+# Unit tests, the committed notebooks re-executed and compared (nbval), the pairing check,
+# on JOBS worker processes (pytest-xdist; --dist loadscope keeps each test file, and each
+# notebook's cells, together on one worker, in order).
 # The browser test needs Chromium: installed first where it is missing and apt-get can (as
 # root), else one line says what to do (scripts/ensure_chromium.py).
 test: $(BIN)/.installed
 	$(BIN)/python scripts/ensure_chromium.py
-	$(BIN)/python -m pytest tests --nbval notebooks
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadscope tests --nbval notebooks
 
 # The hand list of meaningful changes to the learners' updates and the claims, each in a
 # temporary copy: every one must make a test fail (scripts/mutation_check.py; CI runs it).
