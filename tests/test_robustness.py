@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import pandas as pd
 import pytest
 
@@ -158,8 +160,11 @@ def test_a_specification_curve_keeps_a_row_of_room_without_departures():
     )
     margin = rc.get_margin("idl_beats_cl")
     table = _margins(readings, {"idl_beats_cl": [1.0, 2.0]})
-    fig = robustness.spec_curve(table, readings, margin, base="base", width=4.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # (matplotlib warned of a singular, empty y range)
+        fig = robustness.spec_curve(table, readings, margin, base="base", width=4.0)
     assert fig.get_size_inches().tolist() == pytest.approx([4.0, 2.4 + 0.19])
+    assert fig.axes[1].get_ylim() == pytest.approx((0.5, -0.5))  # one empty row, top down
     readings["environment.step_cap"] = [1000, 500]
     fig = robustness.spec_curve(table, readings, margin, base="base", width=4.0)
     assert fig.get_size_inches().tolist() == pytest.approx([4.0, 2.4 + 0.19])

@@ -514,7 +514,7 @@ def _draw_spec_curve(
         cells.set(sizes=[8], color="#4a4a4a")  # pragma: no mutate
     bottom.set_yticks(range(len(used)), [f.split(".", 1)[-1] for f in used])
     bottom.tick_params(axis="y", labelsize=9)  # pragma: no mutate
-    bottom.set_ylim(-0.5, len(used) - 0.5)
+    bottom.set_ylim(-0.5, max(len(used), 1) - 0.5)  # one empty row when no field departs
     bottom.invert_yaxis()
     bottom.set_xlabel(f"readings, sorted by the margin ({len(rows)})")
     bottom.grid(alpha=0.2)  # pragma: no mutate
