@@ -61,7 +61,7 @@ def as_older_layout(grid: Path, folder: Path, version: str) -> None:
             folder / name, index=False, float_format="%.6g"
         )
         (folder / f"{name}.gz").unlink()
-    summary = read_summary(folder, verified=False)  # (the runs.csv.gz it names are gone)
+    summary = read_summary(folder)  # (the runs.csv.gz it names are gone)
     summary.assign(run_key=summary["run_key"].replace(rename)).to_csv(
         folder / "summary.csv", index=False, float_format="%.6g"
     )

@@ -173,7 +173,9 @@ def test_a_reuse_of_a_damaged_folder_is_refused(stored, tmp_path, damage):
 def test_the_books_loaders_refuse_a_damaged_folder(stored, tmp_path, damage):
     out = copy(stored, tmp_path)
     DAMAGE[damage](out)
-    for load in (load_sweep, run_rows.read_summary, run_store.cell_degrees):
+    # (run_rows' readers of one file, read_runs, read_degrees and read_summary, leave the
+    # manifest to these callers)
+    for load in (load_sweep, run_store.cell_degrees):
         with pytest.raises(ManifestError) as err:
             load(out)
         one_line(str(err.value))

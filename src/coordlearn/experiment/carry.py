@@ -258,7 +258,7 @@ def carry(
         )
     if legacy:
         if (folder / "summary.csv").exists():
-            summary = read_summary(folder, verified=False)
+            summary = read_summary(folder)
             if "run_key" in summary.columns:
                 summary["run_key"] = summary["run_key"].replace(rename)
                 changes["summary.csv"] = csv_bytes(summary, "summary.csv")

@@ -56,13 +56,9 @@ from coordlearn.experiment.manifest import (
 )
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.readings import LITERAL, Reading, reading_from_row
-from coordlearn.experiment.reporting import (
-    check_writable,
-    csv_bytes,
-    paper_tables,
-    run_row,
-)
+from coordlearn.experiment.reporting import check_writable, csv_bytes, paper_tables
 from coordlearn.experiment.run_keys import run_key
+from coordlearn.experiment.run_rows import run_row
 from coordlearn.experiment.task import RunSummary, make_tasks
 from coordlearn.params import Parameters
 from coordlearn.paths import identification_dir

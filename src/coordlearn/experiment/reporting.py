@@ -27,7 +27,7 @@ from coordlearn.env.domains import load_domain
 from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
 from coordlearn.experiment.output import RESULT_FILES, OutputError, ResultFolder
 from coordlearn.experiment.protocol import SUMMARY_COLUMNS, ExperimentResult
-from coordlearn.experiment.task import RunSummary
+from coordlearn.experiment.run_rows import run_row
 from coordlearn.paths import paper_tables_csv
 
 #: The files of a result folder (:mod:`coordlearn.experiment.output` writes them as one set).
@@ -92,27 +92,6 @@ def csv_bytes(frame: pd.DataFrame, name: str) -> bytes:
 
 def summary_frame(result: ExperimentResult) -> pd.DataFrame:
     return pd.DataFrame(result.summary, columns=list(SUMMARY_COLUMNS))
-
-
-def run_row(r: RunSummary) -> dict[str, object]:
-    """One run's measures and counts as a row: the one flattening of a
-    :class:`~coordlearn.experiment.task.RunSummary` that ``runs.csv``, the identification
-    study and the sweeps all take their columns from (both Step metrics are among the
-    ``extras``, as ``steps_max`` and ``steps_mean``)."""
-    return {
-        "domain": r.domain,
-        "approach": r.approach,
-        "run": r.run,
-        "seed": r.seed,
-        "reward": r.reward,
-        "collision_fraction": r.collision_fraction,
-        "steps": r.steps,
-        "arrived_fraction": r.arrived_fraction,
-        "states": r.states,
-        "actions": r.actions,
-        "q_values": r.q_values,
-        **r.extras,
-    }
 
 
 def runs_frame(result: ExperimentResult) -> pd.DataFrame:

@@ -17,18 +17,34 @@ import numpy as np
 import pandas as pd
 
 from coordlearn.experiment.errors import SweepError
-from coordlearn.experiment.manifest import (
-    DATA_FILES,
-    MANIFEST_FILE,
-    repair_command,
-    verify,
-)
-from coordlearn.experiment.reporting import run_row
+from coordlearn.experiment.folder_files import DATA_FILES, MANIFEST_FILE, repair_command
 from coordlearn.experiment.run_keys import (
     CODE_VERSION_FILE,
     stored_code_version,
 )
 from coordlearn.experiment.task import RunSummary
+
+
+def run_row(r: RunSummary) -> dict[str, object]:
+    """One run's measures and counts as a row: the one flattening of a
+    :class:`~coordlearn.experiment.task.RunSummary` that ``runs.csv``, the identification
+    study and the sweeps all take their columns from (both Step metrics are among the
+    ``extras``, as ``steps_max`` and ``steps_mean``)."""
+    return {
+        "domain": r.domain,
+        "approach": r.approach,
+        "run": r.run,
+        "seed": r.seed,
+        "reward": r.reward,
+        "collision_fraction": r.collision_fraction,
+        "steps": r.steps,
+        "arrived_fraction": r.arrived_fraction,
+        "states": r.states,
+        "actions": r.actions,
+        "q_values": r.q_values,
+        **r.extras,
+    }
+
 
 #: The columns of ``runs.csv``: one row per run; ``run_key`` names the runs of one cell (all
 #: the runs of a key are stored together), ``reading_id`` the first reading that needed them.
@@ -306,13 +322,10 @@ def _dtype(column: str) -> Any:
     return "int64" if column in _INT_COLUMNS else "float64"
 
 
-def read_summary(folder: str | Path, verified: bool = True) -> pd.DataFrame:
-    """A sweep's ``summary.csv``, its reading ids and run keys as text; the folder's files
-    checked against its manifest first (ManifestError naming a changed file), unless
-    ``verified`` is False (a caller that checked them itself)."""
+def read_summary(folder: str | Path) -> pd.DataFrame:
+    """A sweep's ``summary.csv``, its reading ids and run keys as text (the caller has
+    checked the folder against its manifest: :func:`coordlearn.experiment.manifest.verified`)."""
     where = Path(folder)
-    if verified:
-        verify(where)
     try:
         return pd.read_csv(where / "summary.csv", dtype={"reading_id": str, "run_key": str})
     except pd.errors.EmptyDataError:
@@ -348,7 +361,7 @@ def check_rows(folder: Path) -> None:
         if (folder / name).exists():
             _plain_table(folder / name)
     if (folder / "summary.csv").exists():
-        summary = read_summary(folder, verified=False)
+        summary = read_summary(folder)
         if "run_key" in summary.columns:
             missing = set(summary["run_key"]) - keys
             if missing:
@@ -383,5 +396,6 @@ __all__ = [
     "read_degrees",
     "read_runs",
     "read_summary",
+    "run_row",
     "run_rows",
 ]

@@ -313,7 +313,7 @@ def cell_degrees(folder: str | Path, summary: pd.DataFrame | None = None) -> pd.
     stored = read_degrees(path)
     stored = stored[stored["robot"] > 0]
     if summary is None:
-        summary = read_summary(where, verified=False)
+        summary = read_summary(where)
     if "run_key" not in summary.columns:
         raise SweepError(
             f"{where / 'summary.csv'}: no run_key column (written by an older coordlearn); "
