@@ -17,7 +17,7 @@ def walk_robot_1_home(par, other_action: str = "N"):
     """Robot 1 takes a shortest path to its goal while robot 2 repeats ``other_action``;
     returns the last step's outputs."""
     d = par.domain
-    obs, _ = par.reset()
+    obs, _ = par.reset(seed=0)  # seeded: a reading with failing moves repeats exactly
     a2 = par.action_names.index(other_action)
     out = None
     while "robot_1" in par.agents:
@@ -62,7 +62,9 @@ def test_an_arrived_robot_that_stays_is_seen_and_in_the_state(leaves):
 def test_an_arrived_robot_that_stays_is_an_obstacle():
     """HG: robot 1 arrives and stays on its goal; robot 2 stepping into that cell bumps back
     (-1, like a wall) instead of passing, and its observation then shows robot 1."""
-    dyn = get_reading("identified").dynamics.replace(arrived_leaves=False)
+    # without the identified reading's failing moves (action_noise): every move below must be
+    # the one asked for (with them, one run in ten failed: a noisy step missed the goal)
+    dyn = get_reading("identified").dynamics.replace(arrived_leaves=False, action_noise=0.0)
     par = envs.parallel_env("HG", "identified", dynamics=dyn, observe_other=True)
     d = par.domain
     walk_robot_1_home(par, "N")
@@ -98,8 +100,8 @@ def test_the_perception_distance_decides_what_a_robot_sees(radius, how):
     n = par.n_cells
     rng = np.random.default_rng(int(radius * 10))
     counts = {"seen": 0, "unseen": 0}
-    for _ in range(20):
-        obs, _ = par.reset()
+    for game in range(20):
+        obs, _ = par.reset(seed=game)
         for _ in range(60):
             state = par.state()
             for agent, o in obs.items():

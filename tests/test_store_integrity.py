@@ -23,7 +23,7 @@ import pandas as pd
 import pytest
 
 from coordlearn import cli
-from coordlearn.experiment import carry, grid_file, manifest, run_keys, run_rows, run_store, sweep
+from coordlearn.experiment import carry, grid_file, manifest, run_keys, run_store, sweep
 from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.manifest import MANIFEST_FILE, ManifestError
