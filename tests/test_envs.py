@@ -355,8 +355,8 @@ def test_observe_other_uses_idls_perception():
         )
         vision = vision_distances(par.domain, "euclidean")
         seen_any = unseen_any = False
-        for _ in range(30):
-            obs, _ = par.reset()
+        for game in range(30):
+            obs, _ = par.reset(seed=game)  # seeded: the failing moves repeat exactly
             while par.agents:
                 state = par.state()
                 for agent, o in obs.items():
