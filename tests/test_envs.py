@@ -356,7 +356,10 @@ def test_observe_other_uses_idls_perception():
         vision = vision_distances(par.domain, "euclidean")
         seen_any = unseen_any = False
         for game in range(30):
-            obs, _ = par.reset(seed=game)  # seeded: the failing moves repeat exactly
+            # seeded, so that the test repeats exactly: unseeded, the robots of CMU (a large
+            # map) never came within R of each other in 30 random games in about 3 runs of
+            # 100, and `seen_any` failed; these 30 games see both branches on both maps
+            obs, _ = par.reset(seed=game)
             while par.agents:
                 state = par.state()
                 for agent, o in obs.items():
