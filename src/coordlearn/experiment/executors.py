@@ -66,15 +66,17 @@ def results(
     """
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
-    # The longest units first (JSAL on the large maps), so that no worker ends alone.
+    if dask is None and (jobs == 1 or len(units) <= 1) and not isolate:
+        for unit in units:
+            for i in unit:
+                yield i, execute(tasks[i])
+        return
+    # For workers only: the longest units first (JSAL on the large maps), so that no worker
+    # ends alone.
     work = [[(i, tasks[i]) for i in unit] for unit in units]
     work.sort(key=lambda unit: -sum(cost_hint(t) for _, t in unit))
     if dask is not None:
         yield from _dask_results(work, jobs, dask)
-    elif (jobs == 1 or len(work) <= 1) and not isolate:
-        for unit in units:
-            for i in unit:
-                yield i, execute(tasks[i])
     else:
         yield from _pool_results(work, max(1, min(jobs, len(work))))
 
