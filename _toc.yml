@@ -12,6 +12,7 @@ chapters:
   - file: book/08_report
   - file: book/09_environments
   - file: book/10_robustness
+  - file: book/11_future_work
   - file: book/notes
   - file: book/glossary
   - file: book/references

@@ -2,7 +2,7 @@
 
     coordlearn show HG
     coordlearn run --domain HG --approach IDL [--runs 25] [--episodes 10000] [--seed 0]
-                   [--jobs N] --out DIR
+                   [--jobs N] [--robots N] --out DIR
     coordlearn reproduce [--domains ...] [--approaches ...] [--reading identified]
                          [--jobs N] --out DIR
     coordlearn identify [--jobs N] [--out data/identification]
@@ -57,6 +57,30 @@ def _names(values: Sequence[str] | None, known: Sequence[str], kind: str) -> lis
             out.append(key)
     if not out:
         raise UsageError(f"no {kind} named; choose from {', '.join(known)}")
+    return out
+
+
+def _approaches(values: Sequence[str] | None, robots: int | None) -> list[str]:
+    """The approaches named (all of the paper's and those registered with them when none);
+    with ``robots``, the names that learn for n robots (``IL`` for ``IL-N``), each once."""
+    if robots is None:
+        known = approach_names(extra=True)
+        return _names(values, known, "approach") if values else list(approach_names())
+    from coordlearn.experiment.teams import PlacementError
+    from coordlearn.learners.team import team_names, team_row_name
+
+    if robots < 2:
+        raise UsageError(f"--robots must be at least 2, got {robots}")
+    if values is None:
+        return list(team_names())
+    out: list[str] = []
+    for name in _names(values, approach_names(extra=True), "approach"):
+        try:
+            row = team_row_name(name)
+        except (KeyError, PlacementError) as exc:
+            raise UsageError(f"--robots {robots}: {exc.args[0]}") from None
+        if row not in out:
+            out.append(row)
     return out
 
 
@@ -133,6 +157,13 @@ def _add_protocol(p: argparse.ArgumentParser) -> None:
         default=10,
         help="episodes per point of the learning curves (default 10)",
     )
+    p.add_argument(
+        "--robots",
+        type=int,
+        default=None,
+        help="n >= 2 robots on the standard placements, with the approaches for n robots "
+        "(beyond the paper; IL, JSAL, IDL-PAIRWISE, IDL-POOLED); default: the paper's two",
+    )
     p.add_argument("--out", required=True, help="output folder")
 
 
@@ -142,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="print a domain's map, size, robot cells and provenance")
     show.add_argument("domain", nargs="+", help="one or more domains (HG, TTG, ...; or HG,TR)")
     show.add_argument("--reading", default="identified", type=_reading_name)
+    show.add_argument("--robots", type=int, default=None, help="n robots (standard placement)")
 
     run = sub.add_parser("run", help="run one domain and approach at the paper's protocol")
     run.add_argument("--domain", required=True)
@@ -151,7 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="run every domain x approach cell (Tables II and III)")
     rep.add_argument("--domains", nargs="+", help=f"default: all of {' '.join(DOMAIN_NAMES)}")
     rep.add_argument(
-        "--approaches", nargs="+", help=f"default: all of {' '.join(approach_names())}"
+        "--approaches",
+        nargs="+",
+        help=f"default: all of {' '.join(approach_names())} (beyond the paper, by name: "
+        f"{' '.join(n for n in approach_names(extra=True) if n not in approach_names())})",
     )
     rep.add_argument(
         "--trajectory-domains",
@@ -207,12 +242,25 @@ def _run_cells(
     # the memory, from the sizes alone, before anything is allocated
     tasks_count = cells * params.runs
     workers = min(args.jobs, tasks_count)
-    per_run, kept_per_run = memory_needed(
-        [(d, a) for d in domains for a in approaches],
-        params,
-        reading.dynamics.step_cap,
-        curve_bin=args.curve_bin,
-    )
+    robots = getattr(args, "robots", None)
+    if robots is None:
+        per_run, kept_per_run = memory_needed(
+            [(d, a) for d in domains for a in approaches],
+            params,
+            reading.dynamics.step_cap,
+            curve_bin=args.curve_bin,
+        )
+    else:  # n robots: the placements, the team approaches and their tables checked first
+        from coordlearn.experiment.teams import team_memory_needed, team_reading
+
+        reading = team_reading(reading, robots)
+        per_run, kept_per_run = team_memory_needed(
+            [(d, a) for d in domains for a in approaches],
+            reading,
+            params,
+            workers,
+            curve_bin=args.curve_bin,
+        )
     running, kept = per_run * workers, kept_per_run * params.runs
     if running + kept > available_memory():
         raise UsageError(
@@ -233,7 +281,8 @@ def _run_cells(
         print(
             f"coordlearn: {len(domains)} domain(s) x {len(approaches)} approach(es) x "
             f"{params.runs} runs x {params.episodes} episodes, {reading.name} reading, "
-            f"{workers} job(s); writing to {folder.target}",
+            + (f"{robots} robots, " if robots is not None else "")
+            + f"{workers} job(s); writing to {folder.target}",
             file=sys.stderr,
         )
         with tqdm(total=len(tasks), unit="run", file=sys.stderr, dynamic_ncols=True) as bar:
@@ -261,18 +310,25 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             names = _names(args.domain, DOMAIN_NAMES, "domain")
             reading = get_reading(args.reading)
+            if args.robots is not None:
+                from coordlearn.experiment.teams import describe_team, team_reading
+
+                print(
+                    "\n\n".join(describe_team(team_reading(reading, args.robots), n) for n in names)
+                )
+                return 0
             print("\n\n".join(reading.domain(name).describe() for name in names))
             return 0
         writes = str(Path(args.out)) if str(args.out).strip() else None
         if args.command == "run":
             domain = _names([args.domain], DOMAIN_NAMES, "domain")
-            approach = _names([args.approach], approach_names(), "approach")
+            approach = _approaches([args.approach], args.robots)
             if len(domain) != 1 or len(approach) != 1:
                 raise UsageError("run takes one domain and one approach; use reproduce for more")
             return _run_cells(args, domain, approach, None)
         if args.command == "reproduce":
             domains = _names(args.domains, DOMAIN_NAMES, "domain")
-            approaches = _names(args.approaches, approach_names(), "approach")
+            approaches = _approaches(args.approaches, args.robots)
             traj = (
                 set(_names(args.trajectory_domains, DOMAIN_NAMES, "domain"))
                 if args.trajectory_domains

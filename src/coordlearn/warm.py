@@ -40,8 +40,17 @@ def warm(domain: str = "HG", episodes: int = EPISODES) -> list[str]:
             curve_bin=1,
         )
         done.extend(f"{name} {a}" for a in approaches)
+    done.extend(_warm_extras(domain, params, episodes))
     done.extend(_warm_envs(domain))
     return done
+
+
+def _warm_extras(domain: str, params: Parameters, episodes: int) -> list[str]:
+    # the approaches beyond the paper (chapter 11): one reading compiles them for any
+    # reading and any number of robots (the loops' argument types are the same)
+    extras = [a for a in approach_names(extra=True) if a not in approach_names()]
+    run_experiment(domain, extras, runs=2, episodes=episodes, params=params, curve_bin=1)
+    return [f"extra {a}" for a in extras]
 
 
 def _warm_envs(domain: str) -> list[str]:
@@ -52,7 +61,10 @@ def _warm_envs(domain: str) -> list[str]:
     env = envs.parallel_env(domain)
     env.reset(seed=0)
     env.step({a: 0 for a in env.agents})
-    return [f"environment {domain}"]
+    team = envs.team_parallel_env(domain, 3)
+    team.reset(seed=0)
+    team.step({a: 0 for a in team.agents})
+    return [f"environment {domain}", f"environment {domain}, 3 robots"]
 
 
 def main() -> int:

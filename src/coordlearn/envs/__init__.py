@@ -14,8 +14,9 @@ Dec-MDP (Section III-A) with the rules of Section V-A under one reading of the o
             {a: par.action_space(a).sample() for a in par.agents})
 
 :func:`parallel_env` gives the ``ParallelEnv``, :func:`env` the AEC form, :func:`make` either
-by id from :data:`ENV_IDS`.  :mod:`coordlearn.envs.pettingzoo` documents the spaces, the
-rewards and the episode ends.
+by id from :data:`ENV_IDS`.  Beyond the paper, :func:`team_parallel_env` and :func:`team_env`
+(or ``make(..., robots=3)``) give a map with n robots (:mod:`coordlearn.envs.teams`).
+:mod:`coordlearn.envs.pettingzoo` documents the spaces, the rewards and the episode ends.
 """
 
 from __future__ import annotations
@@ -30,14 +31,18 @@ except ImportError as exc:  # pragma: no cover - depends on what is installed
 
 from coordlearn.envs.pettingzoo import AGENTS, RENDER_MODES, TwoRobotGridEnv, env, parallel_env
 from coordlearn.envs.registry import ENV_IDS, domain_of, make
+from coordlearn.envs.teams import TeamGridEnv, team_env, team_parallel_env
 
 __all__ = [
     "AGENTS",
     "ENV_IDS",
     "RENDER_MODES",
+    "TeamGridEnv",
     "TwoRobotGridEnv",
     "domain_of",
     "env",
     "make",
     "parallel_env",
+    "team_env",
+    "team_parallel_env",
 ]

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pettingzoo import AECEnv
+from pettingzoo import AECEnv, ParallelEnv
 
 from coordlearn.env.domains import DOMAIN_NAMES
 from coordlearn.envs.pettingzoo import EnvArgumentError, TwoRobotGridEnv, env, parallel_env
@@ -39,13 +39,22 @@ def domain_of(env_id: str) -> str:
         ) from None
 
 
-def make(env_id: str, *, api: str = "parallel", **kwargs: Any) -> TwoRobotGridEnv | AECEnv:
+def make(
+    env_id: str, *, api: str = "parallel", **kwargs: Any
+) -> TwoRobotGridEnv | ParallelEnv | AECEnv:
     """The environment of ``env_id``: the ``ParallelEnv`` (``api="parallel"``) or its AEC
     form (``api="aec"``); keywords as :class:`~coordlearn.envs.TwoRobotGridEnv`
-    (``reading``, ``observe_other``, ``render_mode``, ...)."""
+    (``reading``, ``observe_other``, ``render_mode``, ...); with ``robots=n`` the map with n
+    robots (:class:`~coordlearn.envs.teams.TeamGridEnv`, beyond the paper)."""
     if api not in APIS:
         raise ValueError(f"api must be one of {', '.join(APIS)}, got {api!r}")
     name = domain_of(env_id)
+    robots = kwargs.pop("robots", None)
+    if robots is not None:  # n robots, beyond the paper (coordlearn.envs.teams)
+        from coordlearn.envs.teams import team_env, team_parallel_env
+
+        maker = team_parallel_env if api == "parallel" else team_env
+        return maker(name, robots, **kwargs)
     return parallel_env(name, **kwargs) if api == "parallel" else env(name, **kwargs)
 
 

@@ -108,6 +108,9 @@ class Approach(abc.ABC):
     """A learning approach of Section V-A (IL, JSAL, CL, IDL)."""
 
     name: ClassVar[str]
+    #: Whether the approach learns for any number of robots (:mod:`coordlearn.learners.team`);
+    #: the paper's approaches learn for two.
+    team: ClassVar[bool] = False
 
     def run(
         self,
@@ -121,6 +124,10 @@ class Approach(abc.ABC):
 
         ``sampled`` lists the episodes whose trajectories are recorded (for Fig. 6).
         """
+        if len(domain.starts) != 2 and not self.team:
+            raise ValueError(
+                f"{self.name} learns for two robots; {domain.name} places {len(domain.starts)}"
+            )
         if sampled is None:
             sampled = np.zeros(0, dtype=np.int64)
         ctx = Context.make(domain, params, dynamics, seed, np.asarray(sampled, dtype=np.int64))

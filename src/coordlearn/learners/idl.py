@@ -60,6 +60,11 @@ class IDLOptions:
             only once, at the start of the run (``never``, Algorithm 2, line 1 read literally).
         conflict_cell: the conflicting state s_i(t) the diffusion centres on: the cell the
             robot acted from (``current``) or the cell it moved into (``next``).
+        xi_window: K, the delayed updating rule that Section VII leaves for future research
+            (an invented rule): with K > 1, psi still accumulates at every conflict
+            (equation (14)), but xi = G(psi) is recomputed only after every K-th episode,
+            so that xi is adjusted from the conflicts of a window of K episodes; K = 1 (the
+            default) is the paper's immediate rule, as ``normalise`` says.
     """
 
     decay: str = open_point(
@@ -131,8 +136,22 @@ class IDLOptions:
         labels={"current": "the cell acted from", "next": "the cell moved into"},
         evidence="[choice] s_i(t), the cell acted from",
     )
+    xi_window: int = open_point(
+        1,
+        group="idl",
+        section="2",
+        point="delayed update of xi (Section VII)",
+        wording="IDL recomputes xi once every {} episodes, from the conflicts of that window "
+        "(a delayed updating rule)",
+        values=(1, 10, 100),
+        evidence="[paper] Section VII: xi is adjusted immediately; a delayed rule is left "
+        "for future research",
+        invented=True,
+    )
 
     def __post_init__(self) -> None:
+        if not isinstance(self.xi_window, (int, np.integer)) or self.xi_window < 1:
+            raise ValueError(f"xi_window must be a whole number >= 1, got {self.xi_window!r}")
         check_closed(self)
 
     def replace(self, **changes: Any) -> IDLOptions:
@@ -171,6 +190,7 @@ class IDLSetup(NamedTuple):
     qc_init: int  # code(IDLOptions.qc_init): the initial Q value, QC_COPY of Q_i(s_i), QC_ZERO
     reset_trajectory: bool  # IDLOptions.trajectory_reset == "episode"
     conflict_next: bool  # IDLOptions.conflict_cell == "next"
+    xi_window: int  # IDLOptions.xi_window: xi recomputed after every K-th episode (K > 1)
 
 
 class IDLScratch(NamedTuple):
@@ -262,6 +282,7 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
         qc_init,
         reset_trajectory,
         conflict_next,
+        xi_window,
     ) = setup
     s_arrays, perceived, js, in_traj = scratch
     pos, active, act, nxt, rew, reached = s_arrays
@@ -327,7 +348,7 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
                         xi[i],
                         diffusion,
                         decay,
-                        not normalise_episode,
+                        not normalise_episode and xi_window == 1,
                     )
             record_step(log, ep, t, s_arrays)
             if collided:
@@ -336,7 +357,7 @@ def idl_loop(world, k, stream, episodes, log, tables, setup, counts, scratch):
             if advance(s_arrays, collided, starts, k):
                 break
         log.steps[ep] = t
-        if normalise_episode:
+        if (normalise_episode and xi_window == 1) or (xi_window > 1 and (ep + 1) % xi_window == 0):
             for i in range(2):
                 normalise_xi(psi[i], xi[i])
 
@@ -377,6 +398,7 @@ class IDL(Approach):
             code(o, "qc_init"),
             o.trajectory_reset == "episode",
             o.conflict_cell == "next",
+            int(o.xi_window),
         )
         idl_loop(
             ctx.world,

@@ -46,6 +46,15 @@ class ApproachSpec:
             refusing a run that cannot fit before anything is allocated.
         in_paper: one of the paper's five rows per domain.
         description: one line for help texts.
+        extra: beyond the paper (an extension or a reference approach): left out of the
+            default set of :func:`approach_names`, so that ``coordlearn reproduce``, the
+            identification and the grid writers run it only when it is named.
+        team_of: for an approach that learns for n >= 2 robots, the two-robot approach whose
+            rules it extends (``IL-N`` extends ``IL``), so that ``--robots 3 --approach IL``
+            finds it; None otherwise.
+        team_memory: for an approach that learns for n >= 2 robots, the bytes of one run's
+            tables from the map's number of free cells and the number of robots; None for a
+            two-robot approach.
     """
 
     name: str
@@ -58,6 +67,14 @@ class ApproachSpec:
     memory: Callable[[int], float] = _local_tables
     in_paper: bool = False
     description: str = ""
+    extra: bool = False
+    team_of: str | None = None
+    team_memory: Callable[[int, int], float] | None = None
+
+    @property
+    def team(self) -> bool:
+        """Whether the approach learns for any number n >= 2 of robots."""
+        return self.team_memory is not None
 
     def make(self, options: Any = None) -> Approach:
         """A fresh learner, with ``options`` or else the defaults."""
@@ -91,9 +108,12 @@ def specs() -> tuple[ApproachSpec, ...]:
     return tuple(sorted(_REGISTRY.values(), key=lambda s: (s.order, s.name)))
 
 
-def approach_names(paper_only: bool = False) -> tuple[str, ...]:
-    """The registered names in table order (``paper_only``: the paper's five)."""
-    return tuple(s.name for s in specs() if s.in_paper or not paper_only)
+def approach_names(paper_only: bool = False, extra: bool = False) -> tuple[str, ...]:
+    """The registered names in table order (``paper_only``: the paper's five; ``extra``:
+    with the approaches beyond the paper, :attr:`ApproachSpec.extra`)."""
+    return tuple(
+        s.name for s in specs() if (s.in_paper or not paper_only) and (extra or not s.extra)
+    )
 
 
 def get_spec(name: str) -> ApproachSpec:
@@ -102,7 +122,7 @@ def get_spec(name: str) -> ApproachSpec:
         return _REGISTRY[name.strip().upper()]
     except KeyError:
         raise KeyError(
-            f"unknown approach {name!r}; choose from {', '.join(approach_names())}"
+            f"unknown approach {name!r}; choose from {', '.join(approach_names(extra=True))}"
         ) from None
 
 
