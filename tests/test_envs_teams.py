@@ -14,7 +14,7 @@ pytest.importorskip("pettingzoo")
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
 
 from coordlearn import envs  # noqa: E402
-from coordlearn.env.dynamics import kernel_args  # noqa: E402
+from coordlearn.env.config import kernel_args  # noqa: E402
 from coordlearn.env.nrobots import TeamArrays, team_advance, team_step  # noqa: E402
 from coordlearn.params import Parameters  # noqa: E402
 

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from coordlearn.env.config import kernel_args, ordered_moves
 from coordlearn.env.domains import load_domain
-from coordlearn.env.dynamics import kernel_args, ordered_moves
 from coordlearn.env.nrobots import (
     PLACEMENT_RULES,
     STANDARD_PLACEMENTS,
@@ -28,9 +28,9 @@ from coordlearn.env.nrobots import (
     team_domain,
     team_step,
 )
-from coordlearn.experiment.protocol import Task, execute, run_seeds
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 from coordlearn.experiment.reporting import csv_text, run_row
+from coordlearn.experiment.task import Task, execute, run_seeds
 from coordlearn.experiment.teams import team_reading
 from coordlearn.learners import get_approach
 from coordlearn.learners.idl import IDLOptions, vision_distances

@@ -5,7 +5,7 @@ restricts discussions to two-agent scenarios"); this module is what the extensio
 nothing of the paper's own results runs through it.  Everything here is beyond the paper.
 
 **The rules of one step** are those of :mod:`coordlearn.env.dynamics` for every pair of
-robots, under the same open points (:class:`~coordlearn.env.dynamics.DynamicsConfig`):
+robots, under the same open points (:class:`~coordlearn.env.config.DynamicsConfig`):
 
 1. each active robot i moves to ``moves[pos[i], act[i]]`` (its own cell at a wall; with
    ``action_noise`` its move first fails with that probability, one draw per active robot,
@@ -57,7 +57,7 @@ import numpy as np
 from coordlearn.compiled import helper
 from coordlearn.env import rng
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import NO_UPDATE, TERMINAL, EpisodeLog
+from coordlearn.env.dynamics import EpisodeLog
 
 Cell = tuple[int, int]
 
@@ -399,24 +399,6 @@ def team_record(log, ep, t, slot, s):
             log.trajectories[slot, t + 1, i] = s.nxt[i] if s.active[i] else -1
 
 
-@helper
-def team_bootstrap(i, s, starts, k):
-    """The cell robot i's update bootstraps from (``dynamics.bootstrap`` on its own
-    collision flag), :data:`~coordlearn.env.dynamics.TERMINAL` or ``NO_UPDATE``."""
-    if s.hit[i]:
-        mode = k.collision_update
-        if mode == 0:
-            return TERMINAL
-        if mode == 1:
-            return starts[i]
-        if mode == 2:
-            return s.nxt[i]
-        return NO_UPDATE
-    if s.reached[i]:
-        return TERMINAL
-    return s.nxt[i]
-
-
 def team_log(episodes: int, step_cap: int, sampled: np.ndarray, robots: int) -> EpisodeLog:
     """An :class:`~coordlearn.env.dynamics.EpisodeLog` with one column per robot."""
     sample_of = -np.ones(episodes, dtype=np.int64)
@@ -453,7 +435,6 @@ __all__ = [
     "robot_steps",
     "rule_placement",
     "team_advance",
-    "team_bootstrap",
     "team_domain",
     "team_log",
     "team_record",

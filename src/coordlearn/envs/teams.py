@@ -29,8 +29,8 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from coordlearn.compiled import helper
 from coordlearn.env import rng
+from coordlearn.env.config import DynamicsConfig, kernel_args, ordered_moves
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import DynamicsConfig, kernel_args, ordered_moves
 from coordlearn.env.nrobots import TeamArrays, render_team, team_advance, team_step
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.teams import team_reading

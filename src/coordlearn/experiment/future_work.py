@@ -43,13 +43,14 @@ import pandas as pd
 from tqdm import tqdm
 
 from coordlearn.env.domains import DOMAIN_NAMES
+from coordlearn.experiment.errors import SweepError
+from coordlearn.experiment.executors import run_tasks
 from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.output import ResultFolder
-from coordlearn.experiment.protocol import RunSummary, Task, make_tasks, run_tasks
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import csv_text, run_row
-from coordlearn.experiment.run_keys import SweepError
+from coordlearn.experiment.task import RunSummary, Task, make_tasks
 from coordlearn.experiment.teams import fits, gib, team_reading
 from coordlearn.learners.team import team_spec
 from coordlearn.params import Parameters

@@ -6,7 +6,7 @@ standard placements, an invented rule) and its approaches are the team approache
 (:func:`coordlearn.learners.team.team_spec`: ``IL`` runs ``IL-N``).  Everything else, the
 protocol, the seeds, the worker processes, the measures and the run keys, is the two-robot
 machinery unchanged: a team's runs go through
-:func:`~coordlearn.experiment.protocol.run_tasks` like any other.  Reward is then the mean of
+:func:`~coordlearn.experiment.executors.run_tasks` like any other.  Reward is then the mean of
 the n robots' returns, Collision the fraction of episodes with any collision, and Step is
 taken over the episodes in which every robot arrived without a collision.
 

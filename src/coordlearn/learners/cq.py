@@ -45,20 +45,17 @@ from scipy import stats
 
 from coordlearn.compiled import helper, loop
 from coordlearn.env import rng
-from coordlearn.env.dynamics import (
-    NO_UPDATE,
-    TERMINAL,
-    advance_pair,
-    bootstrap,
-    epsilon_greedy,
-    record_pair,
-    record_start,
-    row_max,
-    step_pair,
-    td_target,
-)
+from coordlearn.env.dynamics import advance_pair, record_pair, record_start, step_pair
 from coordlearn.learners.base import Approach, Context, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.learners.rules import (
+    NO_UPDATE,
+    TERMINAL,
+    bootstrap,
+    epsilon_greedy,
+    row_max,
+    td_target,
+)
 
 #: CQ-learning's settings (De Hauwere et al. 2010; the values of the public reimplementation).
 ALONE_EPISODES = 10_000

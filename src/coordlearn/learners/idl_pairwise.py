@@ -29,18 +29,17 @@ import numpy as np
 
 from coordlearn.compiled import loop
 from coordlearn.env import rng
-from coordlearn.env.dynamics import NO_UPDATE, epsilon_greedy, row_max, td_target
 from coordlearn.env.nrobots import (
     TeamArrays,
     team_advance,
-    team_bootstrap,
     team_record,
     team_start,
     team_step,
 )
 from coordlearn.learners.base import Context, RunResult
 from coordlearn.learners.idl import (
-    QC_INITS,
+    QC_COPY,
+    QC_ZERO,
     IDLOptions,
     adjust_degrees,
     diffusion_matrix,
@@ -49,7 +48,9 @@ from coordlearn.learners.idl import (
 )
 from coordlearn.learners.idl_pooled import idl_decay
 from coordlearn.learners.registry import register
-from coordlearn.learners.team import TeamApproach
+from coordlearn.learners.rules import NO_UPDATE, epsilon_greedy, row_max, td_target
+from coordlearn.learners.team import TeamApproach, team_bootstrap
+from coordlearn.open_points import code
 
 
 class PairwiseTables(NamedTuple):
@@ -136,10 +137,10 @@ def idl_pairwise_loop(world, k, stream, episodes, log, tables, setup, counts, sc
                     js[i] = row
                     if not present[i, j, row]:  # lines 8-9
                         present[i, j, row] = True
-                        if qc_init == 1:
+                        if qc_init == QC_COPY:
                             for a in range(4):
                                 qc[i, j, row, a] = q[i, p, a]
-                        elif qc_init == 2:
+                        elif qc_init == QC_ZERO:
                             qc[i, j, row] = 0.0
                         else:
                             qc[i, j, row] = k.initial_q
@@ -221,7 +222,7 @@ class IDLPairwise(TeamApproach):
             diffusion_matrix(ctx.domain),
             idl_decay(o, ctx.params.gamma, ctx.params.trace_decay),
             o.normalise == "episode",
-            QC_INITS.index(o.qc_init),
+            code(o, "qc_init"),
             o.trajectory_reset == "episode",
             o.conflict_cell == "next",
             int(o.xi_window),

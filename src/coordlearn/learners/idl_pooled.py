@@ -40,18 +40,17 @@ import numpy as np
 from coordlearn.compiled import loop
 from coordlearn.env import rng
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import NO_UPDATE, epsilon_greedy, row_max, td_target
 from coordlearn.env.nrobots import (
     TeamArrays,
     team_advance,
-    team_bootstrap,
     team_record,
     team_start,
     team_step,
 )
 from coordlearn.learners.base import Context, RunResult
 from coordlearn.learners.idl import (
-    QC_INITS,
+    QC_COPY,
+    QC_ZERO,
     IDLOptions,
     adjust_degrees,
     diffusion_matrix,
@@ -59,7 +58,9 @@ from coordlearn.learners.idl import (
     vision_distances,
 )
 from coordlearn.learners.registry import register
-from coordlearn.learners.team import TeamApproach, masks_up_to
+from coordlearn.learners.rules import NO_UPDATE, epsilon_greedy, row_max, td_target
+from coordlearn.learners.team import TeamApproach, masks_up_to, team_bootstrap
+from coordlearn.open_points import code
 
 #: Most offsets a pooled joint state may use (the mask rank table has 2**K entries).
 MAX_OFFSETS = 20
@@ -185,10 +186,10 @@ def idl_pooled_loop(world, k, stream, episodes, log, tables, setup, counts, scra
                     js[i] = row
                     if not present[i, row]:  # lines 8-9
                         present[i, row] = True
-                        if qc_init == 1:
+                        if qc_init == QC_COPY:
                             for a in range(4):
                                 qc[i, row, a] = q[i, p, a]
-                        elif qc_init == 2:
+                        elif qc_init == QC_ZERO:
                             qc[i, row] = 0.0
                         else:
                             qc[i, row] = k.initial_q
@@ -275,7 +276,7 @@ class IDLPooled(TeamApproach):
             diffusion_matrix(ctx.domain),
             idl_decay(o, ctx.params.gamma, ctx.params.trace_decay),
             o.normalise == "episode",
-            QC_INITS.index(o.qc_init),
+            code(o, "qc_init"),
             o.trajectory_reset == "episode",
             o.conflict_cell == "next",
             int(o.xi_window),

@@ -11,12 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from coordlearn.compiled import loop
-from coordlearn.env.dynamics import NO_UPDATE, epsilon_greedy, row_max, td_target
-from coordlearn.env.nrobots import TeamArrays, team_bootstrap, team_start, team_step
+from coordlearn.env.nrobots import TeamArrays, team_start, team_step
 from coordlearn.learners import traces
 from coordlearn.learners.base import Context, QTables, RunResult
 from coordlearn.learners.registry import register
-from coordlearn.learners.team import TeamApproach
+from coordlearn.learners.rules import NO_UPDATE, epsilon_greedy, row_max, td_target
+from coordlearn.learners.team import TeamApproach, team_bootstrap
 
 
 @loop

@@ -14,11 +14,20 @@ import numpy as np
 
 from coordlearn.compiled import helper, loop
 from coordlearn.env import rng
-from coordlearn.env.dynamics import NO_UPDATE, TERMINAL, greedy, row_max, td_target
 from coordlearn.env.nrobots import TeamArrays, team_advance, team_record, team_start, team_step
 from coordlearn.learners import traces
 from coordlearn.learners.base import Context, QTables, RunResult
 from coordlearn.learners.registry import register
+from coordlearn.learners.rules import (
+    NO_UPDATE,
+    TERMINAL,
+    UPDATE_NEXT,
+    UPDATE_START,
+    UPDATE_TERMINAL,
+    greedy,
+    row_max,
+    td_target,
+)
 from coordlearn.learners.team import TeamApproach
 
 #: The largest joint table index that int64 arithmetic may reach.
@@ -99,21 +108,21 @@ def team_jsal_max(q_row, next_active, k):
 
 @helper
 def team_joint_bootstrap(s, starts, n_cells, collided, k):
-    """Like ``dynamics.joint_bootstrap_pair`` for n robots: after a collision the start
+    """Like ``rules.joint_bootstrap_pair`` for n robots: after a collision the start
     cells (of the colliding robots, and of all when the collision ends the episode) or the
-    cells moved into, or :data:`TERMINAL` / ``NO_UPDATE``; :data:`TERMINAL` once every robot
-    has arrived."""
+    cells moved into, or :data:`~coordlearn.learners.rules.TERMINAL` / ``NO_UPDATE``;
+    ``TERMINAL`` once every robot has arrived."""
     robots = s.pos.shape[0]
     if collided:
         mode = k.collision_update
-        if mode == 0:
+        if mode == UPDATE_TERMINAL:
             return TERMINAL
-        if mode == 3:
+        if mode != UPDATE_START and mode != UPDATE_NEXT:
             return NO_UPDATE
         idx = 0
         for i in range(robots):
             c = s.nxt[i]
-            if mode == 1 and (s.hit[i] or k.collision_ends):
+            if mode == UPDATE_START and (s.hit[i] or k.collision_ends):
                 c = starts[i]
             idx = idx * n_cells + c
         return idx

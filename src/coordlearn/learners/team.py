@@ -15,11 +15,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from coordlearn.compiled import helper
+from coordlearn.env.config import DynamicsConfig
 from coordlearn.env.domains import Domain
-from coordlearn.env.dynamics import DynamicsConfig
 from coordlearn.env.nrobots import MAX_ROBOTS, robot_count, team_log
 from coordlearn.learners.base import Approach, Context, RunResult
 from coordlearn.learners.registry import ApproachSpec, get_spec, specs
+from coordlearn.learners.rules import bootstrap
 from coordlearn.params import Parameters
 
 
@@ -44,6 +46,14 @@ class TeamApproach(Approach):
         ctx = Context.make(domain, params, dynamics, seed, np.zeros(0, np.int64))
         log = team_log(params.episodes, dynamics.step_cap, picked, robots)
         return self._run(dataclasses.replace(ctx, log=log))
+
+
+@helper
+def team_bootstrap(i, s, starts, k):
+    """:func:`~coordlearn.learners.rules.bootstrap` for robot i of the
+    :class:`~coordlearn.env.nrobots.TeamArrays` ``s``, on its own collision flag: the cell its
+    update bootstraps from, :data:`~coordlearn.learners.rules.TERMINAL` or ``NO_UPDATE``."""
+    return bootstrap(s.hit[i], s.reached[i], s.nxt[i], starts[i], k)
 
 
 def team_spec(name: str) -> ApproachSpec:
@@ -83,4 +93,11 @@ def masks_up_to(bits: int, ones: int) -> int:
     return sum(comb(bits, j) for j in range(min(bits, ones) + 1))
 
 
-__all__ = ["TeamApproach", "masks_up_to", "team_names", "team_row_name", "team_spec"]
+__all__ = [
+    "TeamApproach",
+    "masks_up_to",
+    "team_bootstrap",
+    "team_names",
+    "team_row_name",
+    "team_spec",
+]

@@ -26,7 +26,7 @@ from coordlearn.experiment.future_work import folder
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper import plotting
-from coordlearn.paper.compare import CLAIMS, Evidence
+from coordlearn.paper.claims import CLAIMS, Evidence
 
 #: The team approaches in the chapter's order, with their colours.
 TEAM_ORDER = ("IL", "JSAL", "IDL-PAIRWISE", "IDL-POOLED")
@@ -152,7 +152,7 @@ def delayed_claims(
     degrees: pd.DataFrame,
     reading: Reading,
 ) -> pd.DataFrame:
-    """Section V's claims (:data:`coordlearn.paper.compare.CLAIMS`) on the ``cq`` part's table
+    """Section V's claims (:data:`coordlearn.paper.claims.CLAIMS`) on the ``cq`` part's table
     of the paper's approaches, with IDL's rows (and degrees) those of each K: one row per
     claim, its verdict on the paper's tables (``paper``) and under each K (``K=1``, ...),
     with the numbers behind each verdict (``K=1_numbers``, ...).  ``reading`` is the one the
