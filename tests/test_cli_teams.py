@@ -36,7 +36,8 @@ def test_a_team_cell_runs_from_the_command_line(tmp_path, capsys):
         params=Parameters(averaged_episodes=10),
         curve_bin=10,
     ).summary[0]
-    assert summary["reward"].iloc[0] == pytest.approx(direct["reward"], abs=1e-6)
+    # summary.csv holds the project's 6 significant digits (reporting.csv_text)
+    assert summary["reward"].iloc[0] == float(f"{direct['reward']:.6g}")
     runs = pd.read_csv(out / "runs.csv")
     assert len(runs) == 2
 

@@ -8,12 +8,15 @@ import pytest
 from scipy import stats
 
 from coordlearn.env.domains import load_domain
-from coordlearn.experiment.readings import IDENTIFIED
+from coordlearn.experiment.readings import FIRST_IDENTIFIED
 from coordlearn.learners import get_approach, get_spec
 from coordlearn.learners.cq import CQ, significant, t_critical
 from coordlearn.params import Parameters
 
 PARAMS = Parameters().replace(episodes=1500, averaged_episodes=500)
+# the first identification's rules: deterministic moves (no action_noise) and Q starting at +5,
+# which the checks of the prior phase below rely on
+READING = FIRST_IDENTIFIED
 
 
 def test_registered_as_a_reference_beyond_the_paper():
@@ -42,7 +45,7 @@ def test_the_t_test_is_scipys_at_p_001():
 
 @pytest.fixture(scope="module")
 def hg_run():
-    return get_approach("CQ").run(load_domain("HG"), PARAMS, IDENTIFIED.dynamics, seed=3)
+    return get_approach("CQ").run(load_domain("HG"), PARAMS, READING.dynamics, seed=3)
 
 
 def test_the_prior_phase_learns_alone_and_is_not_logged(hg_run):
@@ -53,7 +56,7 @@ def test_the_prior_phase_learns_alone_and_is_not_logged(hg_run):
     dom = load_domain("HG")
     for i in (0, 1):
         assert (t.reward_count[i, dom.starts[i]] > 0).all()
-        assert not np.all(t.q[i] == IDENTIFIED.dynamics.initial_q)
+        assert not np.all(t.q[i] == READING.dynamics.initial_q)
     # deterministic moves: the expected reward of a tried (cell, action) is its reward
     seen = t.reward_count > 0
     expected = t.reward_sum[seen] / t.reward_count[seen]
@@ -77,7 +80,7 @@ def test_joint_states_are_added_only_after_two_full_significant_windows(hg_run):
 def test_seeded_runs_repeat():
     dom = load_domain("TTG")
     small = PARAMS.replace(episodes=200, averaged_episodes=50)
-    a, b = (CQ(alone_episodes=300).run(dom, small, IDENTIFIED.dynamics, seed=5) for _ in "ab")
+    a, b = (CQ(alone_episodes=300).run(dom, small, READING.dynamics, seed=5) for _ in "ab")
     np.testing.assert_array_equal(a.log.returns, b.log.returns)
     np.testing.assert_array_equal(a.tables.augmented, b.tables.augmented)
     with pytest.raises(ValueError, match="alone_episodes"):

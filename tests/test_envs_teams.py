@@ -83,9 +83,10 @@ def test_the_environment_is_the_learners_step():
     k = kernel_args(params, env.dynamics)
     rng = np.random.default_rng(2)
     s = TeamArrays.allocate(4)
-    stream = np.zeros(1, np.uint32)
+    assert k.action_noise > 0  # the identified reading: failing moves draw from the stream
     for episode in range(100):
         env.reset(seed=episode)
+        stream = env._stream.copy()  # the episode's draws, as the environment makes them
         s.pos[:] = env.domain.starts
         s.active[:] = True
         while env.agents:

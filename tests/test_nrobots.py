@@ -28,6 +28,7 @@ from coordlearn.env.nrobots import (
     team_domain,
     team_step,
 )
+from coordlearn.experiment.future_work import base_reading, grid_path
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL
 from coordlearn.experiment.reporting import csv_text, run_row
 from coordlearn.experiment.task import Task, execute, run_seeds
@@ -199,11 +200,12 @@ def oracle_step(moves, goals, pos, active, act, cfg, params):
 @pytest.mark.parametrize(
     "reading",
     [
-        IDENTIFIED,
+        # the oracle has no failing moves (the n = 2 tests above cover action_noise's draws)
+        IDENTIFIED.replace(action_noise=0.0),
         LITERAL.replace(collision_ends_episode=False, arrived_leaves=False),
         LITERAL.replace(swap_is_collision=True, collision_ends_episode=False),
     ],
-    ids=["identified", "restart-stay", "swap-restart"],
+    ids=["identified-without-noise", "restart-stay", "swap-restart"],
 )
 @pytest.mark.parametrize("name,robots", [("HG", 4), ("TTG", 3), ("TR", 4)])
 def test_the_n_robot_step_follows_the_rules(name, robots, reading):
@@ -257,9 +259,12 @@ def test_the_n_robot_step_follows_the_rules(name, robots, reading):
 
 
 def test_team_learners_run_for_three_and_four_robots():
+    # the chapter's reading (data/future-work.toml: the first identification's rules, Q from
+    # +5, no failing moves), under which robots arrive within 200 episodes
+    chapter, _, _ = base_reading(grid_path())
     params = SHORT.replace(episodes=200, averaged_episodes=50)
     for robots in (3, 4):
-        reading = team_reading(IDENTIFIED, robots)
+        reading = team_reading(chapter, robots)
         dom = reading.domain("HG")
         for name in ("IL", "JSAL", "IDL-PAIRWISE", "IDL-POOLED"):
             result = reading.approach(name).run(dom, params, reading.dynamics, 1)
