@@ -43,7 +43,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SHORT = Parameters().replace(episodes=300, averaged_episodes=100)
 
 #: Readings that exercise every branch of the step: the two readings, and departures that
-#: bounce, restart, fail moves, swap, trace and fix JSAL's arrived part.
+#: bounce, restart, fail moves, swap, trace and fix JSAL's arrived part (with per-robot and
+#: joint exploration, with and without traces).
 VARIANTS = {
     "literal": LITERAL,
     "identified": IDENTIFIED,
@@ -60,6 +61,9 @@ VARIANTS = {
     "trace-joint-none": LITERAL.replace(
         baseline_trace=True, jsal_exploration="joint", collision_update="none", move_cost=0.05
     ),
+    # JSAL's joint exploration and Watkins' cut with an arrived robot held (main's 4bb3ee7)
+    "joint-fixed": LITERAL.replace(jsal_exploration="joint", jsal_arrived="fixed"),
+    "joint-fixed-trace": IDENTIFIED.replace(jsal_exploration="joint"),
 }
 PAIRS = (("IL", "IL-N"), ("JSAL", "JSAL-N"), ("IDL", "IDL-PAIRWISE"), ("IDL", "IDL-POOLED"))
 MAPS = ("HG", "TTG", "TR", "ISR")

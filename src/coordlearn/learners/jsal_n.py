@@ -55,6 +55,21 @@ def _allowed(ja, flags, robots):
 
 
 @helper
+def _hold_arrived(ja, flags, robots):
+    # joint action ja with the part of every robot without its flag set to action 0 (for
+    # two robots, jsal_loop's (ja // 4) * 4 or ja % 4)
+    out = 0
+    scale = 1
+    rest = ja
+    for i in range(robots - 1, -1, -1):
+        if flags[i]:
+            out += (rest % 4) * scale
+        rest //= 4
+        scale *= 4
+    return out
+
+
+@helper
 def _all(flags):
     for i in range(flags.shape[0]):
         if not flags[i]:
@@ -156,6 +171,10 @@ def jsal_n_loop(world, k, stream, episodes, log, q, tr, vmax, s, next_active):
             js = joint_index(s.pos, n_cells)
             if k.jsal_joint_exploration and rng.random(stream) < k.epsilon:
                 ja = rng.randint(stream, actions)
+                if k.jsal_fixed_arrived and not _all(s.active):
+                    # the arrived robots' parts are held at the first action here too, so
+                    # that the update reaches an entry the fixed policy reads (as jsal_loop)
+                    ja = _hold_arrived(ja, s.active, robots)
             else:
                 ja = team_jsal_greedy(q[js], s.active, k, stream)
             rest = ja
@@ -169,8 +188,11 @@ def jsal_n_loop(world, k, stream, episodes, log, q, tr, vmax, s, next_active):
                         s.act[i] = rng.randint(stream, 4)
                     ja = ja * 4 + s.act[i]
             if k.use_trace:
-                if q[js, ja] != row_max(q[js]):
-                    traces.clear(e, buf, nbuf, 0)  # Watkins: exploration cuts traces
+                # Watkins: exploration cuts traces; greedy is over the joint actions the
+                # policy can take (those that hold the arrived robots under
+                # jsal_fixed_arrived; team_jsal_max is row_max otherwise), as jsal_loop
+                if q[js, ja] != team_jsal_max(q[js], s.active, k):
+                    traces.clear(e, buf, nbuf, 0)
                 traces.visit(e, buf, nbuf, 0, js * actions + ja)
             collided = team_step(moves, goals, s, k, stream)
             b = team_joint_bootstrap(s, starts, n_cells, collided, k)
