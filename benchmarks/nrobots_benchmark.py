@@ -1,8 +1,9 @@
 """Throughput of the n-robot kernel (beyond the paper): robot-steps per second on one core.
 
-For n = 2, 3, 4 robots on HG, TR and CMU (the standard placements) under the identified
-reading, the team learners' compiled loops (``IL-N``, ``IDL-POOLED``, ``IDL-PAIRWISE``; and
-``JSAL-N`` where its joint table is small) are timed as ``benchmarks/benchmark.py`` times
+For n = 2, 3, 4 robots on HG, TR and CMU (the standard placements) under the first
+identified reading (``FIRST_IDENTIFIED``, which ``benchmarks/benchmark.py`` keeps too), the
+team learners' compiled loops (``IL-N``, ``IDL-POOLED``, ``IDL-PAIRWISE``; and ``JSAL-N``
+where its joint table is small) are timed as ``benchmarks/benchmark.py`` times
 the two-robot loops: the process pinned to one CPU, a warm-up that excludes compilation,
 ``--runs`` seeded runs per cell, each timed ``--repeat`` times and its fastest time kept
 (at n = 2 the team loop's and the two-robot loop's timings alternate).
@@ -36,7 +37,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from coordlearn.env.nrobots import robot_steps  # noqa: E402
-from coordlearn.experiment.readings import IDENTIFIED  # noqa: E402
+from coordlearn.experiment.readings import FIRST_IDENTIFIED  # noqa: E402
 from coordlearn.experiment.teams import team_reading  # noqa: E402
 from coordlearn.learners import get_approach  # noqa: E402
 from coordlearn.params import Parameters  # noqa: E402
@@ -78,7 +79,7 @@ def timed(
             for k, name in enumerate(names):
                 learner = get_approach(name)
                 t0 = time.perf_counter()
-                results[k] = learner.run(domain, params, IDENTIFIED.dynamics, seed=seed)
+                results[k] = learner.run(domain, params, FIRST_IDENTIFIED.dynamics, seed=seed)
                 best[k] = min(best[k], time.perf_counter() - t0)
         for k, result in enumerate(results):
             out[k][0] += int(result.log.steps.sum())
@@ -99,7 +100,7 @@ def main(argv: list[str] | None = None) -> None:
     where = pin_to_one_core()
     print(
         f"coordlearn n-robot benchmark: {args.runs} run(s) per cell, {args.episodes} episodes "
-        f"per run (fastest of {args.repeat}), identified reading"
+        f"per run (fastest of {args.repeat}), first-identified reading"
     )
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
@@ -107,11 +108,11 @@ def main(argv: list[str] | None = None) -> None:
     )
     t0 = time.perf_counter()
     for n in ROBOTS:  # warm-up: compile (or load from the cache) before timing
-        dom = team_reading(IDENTIFIED, n).domain("HG")
+        dom = team_reading(FIRST_IDENTIFIED, n).domain("HG")
         for team, two in TEAMS:
-            get_approach(team).run(dom, params_for(2), IDENTIFIED.dynamics, seed=0)
+            get_approach(team).run(dom, params_for(2), FIRST_IDENTIFIED.dynamics, seed=0)
             if n == 2:
-                get_approach(two).run(dom, params_for(2), IDENTIFIED.dynamics, seed=0)
+                get_approach(two).run(dom, params_for(2), FIRST_IDENTIFIED.dynamics, seed=0)
     print(f"warm-up (compilation / cache load): {time.perf_counter() - t0:.2f} s\n")
 
     rows = []
@@ -123,7 +124,7 @@ def main(argv: list[str] | None = None) -> None:
     print("-" * len(header))
     for name in MAPS:
         for n in ROBOTS:
-            dom = team_reading(IDENTIFIED, n).domain(name)
+            dom = team_reading(FIRST_IDENTIFIED, n).domain(name)
             for team, two in TEAMS:
                 if team == "JSAL-N" and (dom.n_cells * 4) ** n > JSAL_VALUES:
                     continue
