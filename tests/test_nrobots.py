@@ -30,7 +30,8 @@ from coordlearn.env.nrobots import (
 )
 from coordlearn.experiment.future_work import base_reading, grid_path
 from coordlearn.experiment.readings import IDENTIFIED, LITERAL
-from coordlearn.experiment.reporting import csv_text, run_row
+from coordlearn.experiment.reporting import csv_text
+from coordlearn.experiment.run_rows import run_row
 from coordlearn.experiment.task import Task, execute, run_seeds
 from coordlearn.experiment.teams import team_reading
 from coordlearn.learners import get_approach

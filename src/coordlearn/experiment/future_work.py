@@ -49,7 +49,8 @@ from coordlearn.experiment.grid_file import load_grid
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.output import ResultFolder
 from coordlearn.experiment.readings import Reading
-from coordlearn.experiment.reporting import csv_text, run_row
+from coordlearn.experiment.reporting import csv_text
+from coordlearn.experiment.run_rows import run_row
 from coordlearn.experiment.task import RunSummary, Task, make_tasks
 from coordlearn.experiment.teams import fits, gib, team_reading
 from coordlearn.learners.team import team_spec
