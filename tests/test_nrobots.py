@@ -21,6 +21,7 @@ from coordlearn.env.nrobots import (
     STANDARD_PLACEMENTS,
     PlacementError,
     TeamArrays,
+    cell_of,
     render_team,
     robot_steps,
     rule_placement,
@@ -164,11 +165,27 @@ def test_placement_errors_name_what_exists():
         team_domain(load_domain("MIT"), 3)
     with pytest.raises(PlacementError, match="at least 2 robots"):
         team_domain(load_domain("HG"), 1)
-    with pytest.raises(PlacementError, match="robots 1 and 2"):
-        team_domain(load_domain("HG").with_starts((1, 2)), 3)
     with pytest.raises(PlacementError, match="two robots start on one cell"):
         team_domain(load_domain("HG"), starts=((0, 0), (0, 0)), goals=((4, 4), (4, 0)))
     assert team_domain(load_domain("HG"), 2) is load_domain("HG")
+
+
+def test_a_reading_that_moves_robots_1_and_2_gets_the_rule_from_there():
+    # the identified reading moves CIT's robots (its robot cells): the cycle rule places
+    # robots 3 and 4 from where that reading puts robots 1 and 2
+    cit = IDENTIFIED.domain("CIT")
+    assert cit.starts != load_domain("CIT").starts
+    for n in (3, 4):
+        team = team_domain(cit, n)
+        assert team.starts[:2] == cit.starts and len(set(team.starts)) == n
+        assert all(team.goals[i] == team.starts[(i + 1) % n] for i in range(n))
+        assert (
+            tuple(cell_of(cit, c) for c in team.starts),
+            tuple(cell_of(cit, c) for c in team.goals),
+        ) == rule_placement(cit, n)
+    moved = load_domain("HG").with_starts((1, 2))
+    team = team_domain(moved, 3)
+    assert team.starts == (1, 2, moved.goals[0]) and team.goals[2] == 1
 
 
 # --------------------------------------------------------------------------- the step, n > 2
@@ -264,16 +281,16 @@ def test_the_n_robot_step_follows_the_rules(name, robots, reading):
 
 
 def test_team_learners_run_for_three_and_four_robots():
-    # the chapter's reading (data/future-work.toml: the first identification's rules, Q from
-    # +5, no failing moves), under which robots arrive within 200 episodes
+    # the chapter's reading (data/future-work.toml: the identified reading), under which
+    # robots arrive within 500 episodes
     chapter, _, _ = base_reading(grid_path())
-    params = SHORT.replace(episodes=200, averaged_episodes=50)
+    params = SHORT.replace(episodes=500, averaged_episodes=100)
     for robots in (3, 4):
         reading = team_reading(chapter, robots)
         dom = reading.domain("HG")
         for name in ("IL", "JSAL", "IDL-PAIRWISE", "IDL-POOLED"):
             result = reading.approach(name).run(dom, params, reading.dynamics, 1)
-            assert result.log.returns.shape == (200, robots)
+            assert result.log.returns.shape == (500, robots)
             assert result.log.collided.any() and (result.log.arrival_step >= 0).any()
             assert robot_steps(result.log) <= int(result.log.steps.sum()) * robots
         jsal = reading.approach("JSAL").run(dom, params, reading.dynamics, 1)

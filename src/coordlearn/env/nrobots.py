@@ -175,16 +175,17 @@ def team_domain(
     goals: tuple[Cell, ...] | None = None,
 ) -> Domain:
     """``domain`` with ``robots`` robots: robots 1 and 2 as ``domain`` places them and the
-    others from :data:`STANDARD_PLACEMENTS`; or every robot's (row, col) ``starts`` and
-    ``goals`` as given.  ``robots = 2`` returns ``domain`` itself.
+    others from :data:`STANDARD_PLACEMENTS` (or, where the reading places robots 1 and 2
+    elsewhere than the map file, by :data:`PLACEMENT_RULES` from where it puts them); or
+    every robot's (row, col) ``starts`` and ``goals`` as given.  ``robots = 2`` returns
+    ``domain`` itself.
 
     The copy's ``starts`` and ``goals`` hold one cell per robot (the rest of the package
     reads ``len(domain.starts)`` as the robot count).
 
     Raises:
         PlacementError: fewer than 2 robots, a map or count without a standard placement
-            (the message names those that exist), robots 1 and 2 placed elsewhere than the
-            standard placement assumes, or given cells that are not free, not distinct, or
+            (the message names those that exist), or given cells that are not free, not distinct, or
             whose goals cannot be reached.
     """
     if starts is None:
@@ -205,11 +206,9 @@ def team_domain(
         starts, goals = table[n]
         own = tuple(cell_of(domain, c) for c in domain.starts)
         if own != starts[:2]:
-            raise PlacementError(
-                f"{domain.name}: the standard placement of {n} robots keeps robots 1 and 2 "
-                f"at {starts[0]} and {starts[1]}, but this reading puts them at {own[0]} and "
-                f"{own[1]}; give every robot's start and goal"
-            )
+            # a reading that moves robots 1 and 2 (the identified reading's robot cells on
+            # CIT): the same rule, applied to where this reading puts them
+            starts, goals = rule_placement(domain, n)
     if goals is None or len(goals) != len(starts):
         raise PlacementError("give one goal per robot")
     if len(starts) < 2:
