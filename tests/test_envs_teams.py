@@ -101,3 +101,21 @@ def test_the_environment_is_the_learners_step():
             assert {env.possible_agents.index(a): r for a, r in got.items()} == pytest.approx(
                 rewards
             )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"domain": 3}, TypeError, "domain must be a domain name"),
+        ({"domain": "XX"}, KeyError, "domain: "),
+        ({"reading": "nope"}, KeyError, "reading: unknown reading 'nope'"),
+        ({"robots": 2.5}, TypeError, "robots must be a whole number"),
+        ({"robots": 5}, ValueError, "no standard placement of 5 robots on HG"),
+        ({"observe_other": "yes"}, TypeError, "observe_other must be True or False"),
+        ({"perception_distance": -1.0}, ValueError, "perception_distance must be a finite"),
+        ({"params": {}}, TypeError, "params must be a Parameters"),
+    ],
+)
+def test_bad_arguments_name_the_argument(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        envs.team_parallel_env(**{"domain": "HG", "robots": 3, **kwargs})

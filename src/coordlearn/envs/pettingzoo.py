@@ -98,7 +98,7 @@ def check_action(agent: str, action: Any) -> int:
     return action
 
 
-def _check_arguments(
+def check_arguments(
     domain: Any,
     reading: Any,
     observe_other: Any,
@@ -173,7 +173,7 @@ class TwoRobotGridEnv(ParallelEnv):
             raise ValueError(
                 f"render_mode must be None or one of {', '.join(RENDER_MODES)}, got {render_mode!r}"
             )
-        _check_arguments(domain, reading, observe_other, params, dynamics, perception_distance)
+        check_arguments(domain, reading, observe_other, params, dynamics, perception_distance)
         try:
             self.reading: Reading = get_reading(reading) if isinstance(reading, str) else reading
         except KeyError as exc:
@@ -450,6 +450,7 @@ __all__ = [
     "DOMAIN_NAMES",
     "RENDER_MODES",
     "EnvArgumentError",
+    "check_arguments",
     "TwoRobotGridEnv",
     "check_action",
     "env",

@@ -19,6 +19,7 @@ Seeding and rendering follow :class:`~coordlearn.envs.pettingzoo.TwoRobotGridEnv
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium
@@ -32,11 +33,11 @@ from coordlearn.env import rng
 from coordlearn.env.config import DynamicsConfig, kernel_args, ordered_moves
 from coordlearn.env.domains import Domain
 from coordlearn.env.nrobots import TeamArrays, render_team, team_advance, team_step
+from coordlearn.envs.pettingzoo import RENDER_MODES, EnvArgumentError, check_arguments
 from coordlearn.experiment.readings import Reading, get_reading
 from coordlearn.experiment.teams import team_reading
 from coordlearn.params import Parameters
 
-RENDER_MODES: tuple[str, ...] = ("ansi", "rgb_array")
 CELL_PIXELS = 12
 _FREE = (255, 255, 255)
 _BLOCKED = (74, 74, 74)
@@ -106,9 +107,20 @@ class TeamGridEnv(ParallelEnv):
             raise ValueError(
                 f"render_mode must be None or one of {', '.join(RENDER_MODES)}, got {render_mode!r}"
             )
-        base = get_reading(reading) if isinstance(reading, str) else reading
+        # the two-robot environment's checks: one line naming the wrong argument
+        check_arguments(domain, reading, observe_other, params, dynamics, perception_distance)
+        if isinstance(robots, bool | np.bool_) or not isinstance(robots, int | np.integer):
+            raise TypeError(f"robots must be a whole number, got {robots!r}")
+        try:
+            base = get_reading(reading) if isinstance(reading, str) else reading
+        except KeyError as exc:
+            raise EnvArgumentError(f"reading: {exc.args[0]}") from None
         self.reading = team_reading(base, int(robots))
-        self.domain: Domain = self.reading.domain(domain)
+        try:
+            team: Domain = self.reading.domain(domain)
+        except KeyError as exc:
+            raise EnvArgumentError(f"domain: {exc.args[0]}") from None
+        self.domain: Domain = team
         self.robots = len(self.domain.starts)
         self.params: Parameters = params or Parameters()
         self.dynamics: DynamicsConfig = dynamics or self.reading.dynamics
@@ -117,6 +129,11 @@ class TeamGridEnv(ParallelEnv):
         self.perception_distance = float(
             self.params.perception_distance if perception_distance is None else perception_distance
         )
+        if not math.isfinite(self.perception_distance) or self.perception_distance < 0:
+            raise ValueError(
+                "perception_distance must be a finite number >= 0, got "
+                f"{self.perception_distance!r}"
+            )
         self.metadata = {
             **type(self).metadata,
             "name": f"coordlearn_{self.domain.name.lower()}_{self.robots}robots_v0",

@@ -46,6 +46,7 @@ from coordlearn.env.domains import DOMAIN_NAMES
 from coordlearn.experiment.errors import SweepError
 from coordlearn.experiment.executors import run_tasks
 from coordlearn.experiment.grid_file import load_grid
+from coordlearn.experiment.manifest import MANIFEST_FILE, entry, manifest_bytes
 from coordlearn.experiment.metrics import summarise_frame
 from coordlearn.experiment.output import ResultFolder
 from coordlearn.experiment.readings import Reading
@@ -263,11 +264,20 @@ def degrees_frame(part: Part) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+def rebuild_command(part: str) -> str:
+    """The command that writes a part's folder again (named when a file does not match its
+    manifest)."""
+    return f"python -m coordlearn.experiment.future_work {part} --jobs 2"
+
+
 def write_part(part: Part, target: Path) -> list[Path]:
-    """Write a part's files as one set (a :class:`ResultFolder`)."""
+    """Write a part's files and their manifest (SHA-256 and rows of each) as one set (a
+    :class:`ResultFolder`)."""
     out = frames(part)
     with ResultFolder(target) as held:
         paths = [held.write_text(name, csv_text(frame)) for name, frame in out.items()]
+        entries = {name: entry(name, held.path(name).read_bytes()) for name in out}
+        paths.append(held.write_text(MANIFEST_FILE, manifest_bytes(entries).decode("ascii")))
         held.commit()
     return paths
 

@@ -22,7 +22,8 @@ import pandas as pd
 from scipy import stats
 
 from coordlearn.env.domains import DOMAIN_NAMES, Domain
-from coordlearn.experiment.future_work import folder
+from coordlearn.experiment.future_work import folder, rebuild_command
+from coordlearn.experiment.manifest import ManifestError, verify
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import paper_tables
 from coordlearn.paper import plotting
@@ -41,8 +42,14 @@ ROBOT_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e")
 
 
 def load(part: str, root: Path | None = None) -> dict[str, pd.DataFrame]:
-    """``summary``, ``runs``, ``curves`` and ``degrees`` of a part's result folder."""
+    """``summary``, ``runs``, ``curves`` and ``degrees`` of a part's result folder, its
+    files checked against its manifest first (ManifestError naming a changed file and the
+    command that writes the part again; a folder without one is refused the same way)."""
     where = folder(part, root)
+    if not verify(where, rebuild=rebuild_command(part)):
+        raise ManifestError(
+            f"{where} has no manifest of its files; write it with {rebuild_command(part)}"
+        )
     out = {}
     for key, name in (
         ("summary", "summary.csv"),
