@@ -133,5 +133,5 @@ def test_the_chapters_loader_refuses_a_changed_or_unsealed_folder(tmp_path):
     ):
         fwp.load("delayed", tmp_path)
     (copy / MANIFEST_FILE).unlink()
-    with pytest.raises(ManifestError, match="has no manifest"):
+    with pytest.raises(ManifestError, match="no MANIFEST.csv proves what it holds"):
         fwp.load("delayed", tmp_path)
