@@ -6,7 +6,9 @@ team learners' compiled loops (``IL-N``, ``IDL-POOLED``, ``IDL-PAIRWISE``; and `
 where its joint table is small) are timed as ``benchmarks/benchmark.py`` times
 the two-robot loops: the process pinned to one CPU, a warm-up that excludes compilation,
 ``--runs`` seeded runs per cell, each timed ``--repeat`` times and its fastest time kept
-(at n = 2 the team loop's and the two-robot loop's timings alternate).
+(at n = 2 the team approach's, the two-robot loop's and the general loop's timings
+alternate: a team of two runs the two-robot loop, ``learners.team.TeamApproach``, and
+``general=True`` times the n-robot loop at n = 2 too).
 A *robot-step* is one robot's decision and move: per episode, each robot counts the steps
 until it arrived (or all of them); ``steps/s`` counts environment steps.  At n = 2 every
 team loop is set beside the two-robot loop it extends (IL, JSAL, IDL), whose numbers it
@@ -69,7 +71,8 @@ def timed(
 ) -> list[tuple[int, int, float]]:
     """Per approach of ``names``: environment steps, robot-steps and seconds of ``runs`` runs
     (seeds 1..runs), each the fastest of ``repeat`` timings.  The approaches' timings
-    alternate, so that a ratio between them sees the same load of a shared machine."""
+    alternate, so that a ratio between them sees the same load of a shared machine.  A name
+    ``TEAM:general`` runs the team approach's n-robot loop even for two robots."""
     params = params_for(episodes)
     out = [[0, 0, 0.0] for _ in names]
     for seed in range(1, runs + 1):
@@ -77,9 +80,13 @@ def timed(
         results = [None] * len(names)
         for _ in range(repeat):
             for k, name in enumerate(names):
-                learner = get_approach(name)
+                approach, _, how = name.partition(":")
+                learner = get_approach(approach)
+                extra = {"general": True} if how == "general" else {}
                 t0 = time.perf_counter()
-                results[k] = learner.run(domain, params, FIRST_IDENTIFIED.dynamics, seed=seed)
+                results[k] = learner.run(
+                    domain, params, FIRST_IDENTIFIED.dynamics, seed=seed, **extra
+                )
                 best[k] = min(best[k], time.perf_counter() - t0)
         for k, result in enumerate(results):
             out[k][0] += int(result.log.steps.sum())
@@ -112,13 +119,16 @@ def main(argv: list[str] | None = None) -> None:
         for team, two in TEAMS:
             get_approach(team).run(dom, params_for(2), FIRST_IDENTIFIED.dynamics, seed=0)
             if n == 2:
+                get_approach(team).run(
+                    dom, params_for(2), FIRST_IDENTIFIED.dynamics, seed=0, general=True
+                )
                 get_approach(two).run(dom, params_for(2), FIRST_IDENTIFIED.dynamics, seed=0)
     print(f"warm-up (compilation / cache load): {time.perf_counter() - t0:.2f} s\n")
 
     rows = []
     header = (
         f"{'map':<4} {'n':>2} {'approach':<13} {'robot-steps/s':>14} {'steps/s':>12} "
-        f"{'2-robot loop':>13} {'ratio':>6}"
+        f"{'2-robot loop':>13} {'ratio':>6} {'general loop':>13} {'ratio':>6}"
     )
     print(header)
     print("-" * len(header))
@@ -128,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
             for team, two in TEAMS:
                 if team == "JSAL-N" and (dom.n_cells * 4) ** n > JSAL_VALUES:
                     continue
-                names = (team, two) if n == 2 else (team,)
+                names = (team, two, f"{team}:general") if n == 2 else (team,)
                 figures = timed(names, dom, args.episodes, args.runs, args.repeat)
                 steps, robot, sec = figures[0]
                 row = {
@@ -139,26 +149,38 @@ def main(argv: list[str] | None = None) -> None:
                     "steps_per_second": steps / sec,
                     "two_robot_steps_per_second": np.nan,
                     "ratio": np.nan,
+                    "general_steps_per_second": np.nan,
+                    "general_ratio": np.nan,
                 }
+                two_rate = ratio = general_rate = general_ratio = ""
                 if n == 2:
                     s2, _, sec2 = figures[1]
-                    assert s2 == steps, "the team loop must take the two-robot loop's steps"
+                    sg, _, secg = figures[2]
+                    assert s2 == steps == sg, "a team of two must take the two-robot loop's steps"
                     row["two_robot_steps_per_second"] = s2 / sec2
                     row["ratio"] = row["steps_per_second"] / row["two_robot_steps_per_second"]
+                    row["general_steps_per_second"] = sg / secg
+                    row["general_ratio"] = sg / secg / row["two_robot_steps_per_second"]
+                    two_rate = f"{row['two_robot_steps_per_second'] / 1e6:.1f} M"
+                    ratio = f"{row['ratio']:.2f}"
+                    general_rate = f"{row['general_steps_per_second'] / 1e6:.1f} M"
+                    general_ratio = f"{row['general_ratio']:.2f}"
                 rows.append(row)
-                ratio = f"{row['ratio']:.2f}" if n == 2 else ""
-                two_rate = f"{row['two_robot_steps_per_second'] / 1e6:.1f} M" if n == 2 else ""
                 print(
                     f"{name:<4} {n:>2} {team:<13} {row['robot_steps_per_second'] / 1e6:>12.1f} M "
-                    f"{row['steps_per_second'] / 1e6:>10.1f} M {two_rate:>13} {ratio:>6}",
+                    f"{row['steps_per_second'] / 1e6:>10.1f} M {two_rate:>13} {ratio:>6} "
+                    f"{general_rate:>13} {general_ratio:>6}",
                     flush=True,
                 )
     frame = pd.DataFrame(rows)
     print()
-    at2 = frame[frame["robots"] == 2].groupby("approach")["ratio"].min()
-    for team, ratio in at2.items():
+    at2 = frame[frame["robots"] == 2].groupby("approach")[["ratio", "general_ratio"]].min()
+    for team, (ratio, general) in at2.iterrows():
         verdict = "meets" if ratio >= TARGET_RATIO else "misses"
-        print(f"n = 2, {team}: slowest ratio to the two-robot loop {ratio:.2f} ({verdict} >= 0.9)")
+        print(
+            f"n = 2, {team}: slowest ratio to the two-robot loop {ratio:.2f} ({verdict} >= 0.9; "
+            f"a team of two runs that loop); its general n-robot loop at n = 2: {general:.2f}"
+        )
     il4 = frame[(frame["robots"] == 4) & (frame["approach"] == "IL-N")]
     low = il4["robot_steps_per_second"].min()
     verdict = "meets" if low >= TARGET_N4 else "misses"

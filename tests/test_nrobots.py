@@ -91,7 +91,9 @@ def test_the_team_learners_at_two_robots_are_the_paper_learners(two, team, varia
         options = reading.options("idl") if two == "IDL" else None
         for seed in (1, 2):
             a = get_approach(two, options).run(dom, SHORT, reading.dynamics, seed, sampled)
-            b = get_approach(team, options).run(dom, SHORT, reading.dynamics, seed, sampled)
+            b = get_approach(team, options).run(
+                dom, SHORT, reading.dynamics, seed, sampled, general=True
+            )
             assert log_digest(a.log) == log_digest(b.log), (domain, seed)
             assert (a.states, a.actions, a.q_values) == (b.states, b.actions, b.q_values)
             if two in ("IL", "JSAL"):
@@ -108,7 +110,7 @@ def test_the_delayed_update_at_two_robots_is_shared_too():
     dom = IDENTIFIED.domain("HG")
     a = get_approach("IDL", options).run(dom, SHORT, IDENTIFIED.dynamics, 3)
     for team in ("IDL-PAIRWISE", "IDL-POOLED"):
-        b = get_approach(team, options).run(dom, SHORT, IDENTIFIED.dynamics, 3)
+        b = get_approach(team, options).run(dom, SHORT, IDENTIFIED.dynamics, 3, general=True)
         assert log_digest(a.log) == log_digest(b.log)
         np.testing.assert_array_equal(a.independent_degree, b.independent_degree)
 
@@ -137,6 +139,28 @@ def test_committed_two_robot_cells_recomputed_by_the_team_learners(domain, appro
         assert set(back.dropna().index) == set(want.index)
         for column, value in want.items():
             assert back[column] == value, (column, back[column], value)
+    # the protocol runs a team of two on the two-robot loop; the general loop gives the
+    # same run at the full protocol too
+    seed, sampled = seeds[0]
+    dom = reading.domain(domain)
+    paper = get_approach(approach).run(dom, params, reading.dynamics, seed, sampled)
+    general = get_approach(team).run(dom, params, reading.dynamics, seed, sampled, general=True)
+    assert log_digest(paper.log) == log_digest(general.log)
+
+
+def test_a_team_of_two_runs_the_two_robot_loop_unless_asked():
+    dom = IDENTIFIED.domain("TR")
+    options = IDLOptions(xi_window=10)
+    for team, two in (("IL-N", "IL"), ("JSAL-N", "JSAL"), ("IDL-POOLED", "IDL")):
+        opts = options if two == "IDL" else None
+        fast = get_approach(team, opts).run(dom, SHORT, IDENTIFIED.dynamics, 4)
+        paper = get_approach(two, opts).run(dom, SHORT, IDENTIFIED.dynamics, 4)
+        general = get_approach(team, opts).run(dom, SHORT, IDENTIFIED.dynamics, 4, general=True)
+        # the same numbers all three ways; the fast path's tables are the two-robot learner's
+        assert log_digest(fast.log) == log_digest(paper.log) == log_digest(general.log)
+        assert type(fast.tables) is type(paper.tables)
+        if two == "IDL":  # general=True did run the pooled loop: its own tables
+            assert type(general.tables) is not type(paper.tables)
 
 
 # --------------------------------------------------------------------------- placements

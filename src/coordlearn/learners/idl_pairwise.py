@@ -199,6 +199,7 @@ class IDLPairwise(TeamApproach):
     """IDL for n robots, pairwise: one xi and one Q_c per ordered pair of robots."""
 
     name = "IDL-PAIRWISE"
+    two_robot = "IDL"
 
     def __init__(self, options: IDLOptions | None = None) -> None:
         self.options = options or IDLOptions()

@@ -248,6 +248,7 @@ class IDLPooled(TeamApproach):
     and the set of cells it sees robots in."""
 
     name = "IDL-POOLED"
+    two_robot = "IDL"
 
     def __init__(self, options: IDLOptions | None = None) -> None:
         self.options = options or IDLOptions()

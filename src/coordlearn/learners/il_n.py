@@ -93,6 +93,7 @@ class ILN(TeamApproach):
     """Independent Q-learners for n robots: States = N, Actions = 4, Q values = 4N."""
 
     name = "IL-N"
+    two_robot = "IL"
 
     def _run(self, ctx: Context) -> RunResult:
         n = ctx.domain.n_cells

@@ -241,6 +241,7 @@ class JSALN(TeamApproach):
     """Joint-state-action learning for n robots: States = N^n, Actions = 4^n."""
 
     name = "JSAL-N"
+    two_robot = "JSAL"
 
     def _run(self, ctx: Context) -> RunResult:
         n = ctx.domain.n_cells

@@ -27,9 +27,18 @@ from coordlearn.params import Parameters
 
 class TeamApproach(Approach):
     """An approach for n >= 2 robots: the robot count is the domain's (its ``starts``); the
-    run's log has one column per robot."""
+    run's log has one column per robot.
+
+    A team of two runs the compiled loop of :attr:`two_robot` (the paper's learner that the
+    team approach extends), unless ``general=True``: the two loops give the same numbers
+    (``tests/test_nrobots.py`` runs the general loop at n = 2 against it), and the two-robot
+    loops keep both robots' state in scalars, which Numba holds in registers, so two robots
+    cost what they cost without the extension (``benchmarks/nrobots_benchmark.py`` times both).
+    """
 
     team: ClassVar[bool] = True
+    #: The registered two-robot approach whose loop runs a team of two (same options).
+    two_robot: ClassVar[str | None] = None
 
     def run(
         self,
@@ -38,10 +47,17 @@ class TeamApproach(Approach):
         dynamics: DynamicsConfig,
         seed: int,
         sampled: np.ndarray | None = None,
+        *,
+        general: bool = False,
     ) -> RunResult:
+        """:meth:`Approach.run` for ``len(domain.starts)`` robots; ``general`` runs the
+        n-robot loop even for two robots (to check or time it)."""
         robots = robot_count(domain)
         if not 2 <= robots <= MAX_ROBOTS:
             raise ValueError(f"{self.name} learns for 2 to {MAX_ROBOTS} robots, got {robots}")
+        if robots == 2 and self.two_robot is not None and not general:
+            paper = get_spec(self.two_robot).make(getattr(self, "options", None))
+            return paper.run(domain, params, dynamics, seed, sampled)
         picked = np.zeros(0, np.int64) if sampled is None else np.asarray(sampled, np.int64)
         ctx = Context.make(domain, params, dynamics, seed, np.zeros(0, np.int64))
         log = team_log(params.episodes, dynamics.step_cap, picked, robots)
