@@ -25,9 +25,10 @@ At n = 2 these are exactly the two-robot rules, and the learners built on this s
 (:mod:`coordlearn.learners.il_n`, ``jsal_n``, ``idl_pairwise``, ``idl_pooled``) draw the
 same random numbers in the same order as the two-robot loops, so their logs are
 byte-identical (``tests/test_nrobots.py``); a team of two therefore runs the two-robot
-loop, which is faster (:class:`~coordlearn.learners.team.TeamApproach`).  Only under ``collision_ends_episode = False``
-can a robot sent back to its start meet a robot that has just moved there; the next step
-then counts it as a collision if neither leaves (a case the two-robot rules cannot meet).
+loop, which is faster (:class:`~coordlearn.learners.team.TeamApproach`).  Only under
+``collision_ends_episode = False`` can a robot sent back to its start meet a robot that has
+just moved there; the next step then counts it as a collision if neither leaves (a case the
+two-robot rules cannot meet).
 
 **Placements** (:data:`STANDARD_PLACEMENTS`, :func:`team_domain`): robots 1 and 2 keep
 the cells of the two-robot map as the reading places them; the extra robots follow an
