@@ -14,11 +14,13 @@ $(BIN)/.installed: pyproject.toml requirements.txt
 	touch $@
 
 # Tables II and III under both readings at the paper's full protocol (25 runs x 10,000
-# episodes, all 45 cells), into the committed data/results/: the numbers depend only on the
-# seed, so a reproduction that changes them shows up in `git status`.
+# episodes, all 45 cells), and chapter 11's experiments beyond the paper (n robots, the
+# delayed update of xi, CQ-learning), into the committed data/results/: the numbers depend
+# only on the seed, so a reproduction that changes them shows up in `git status`.
 reproduce: $(BIN)/.installed
 	$(BIN)/coordlearn reproduce --reading identified --jobs $(JOBS) --curve-bin 50 --out data/results/identified
 	$(BIN)/coordlearn reproduce --reading literal --jobs $(JOBS) --curve-bin 50 --out data/results/literal
+	$(BIN)/python -m coordlearn.experiment.future_work all --jobs $(JOBS)
 
 # The HTML book (every chapter executed from its MyST source; -W: warnings are errors).
 book: reproduce
