@@ -135,3 +135,17 @@ def test_the_chapters_loader_refuses_a_changed_or_unsealed_folder(tmp_path):
     (copy / MANIFEST_FILE).unlink()
     with pytest.raises(ManifestError, match="no MANIFEST.csv proves what it holds"):
         fwp.load("delayed", tmp_path)
+
+
+def test_the_chapters_tables_show_every_cell_and_mark_what_did_not_run():
+    teams = fwp.load("teams")["summary"]
+    shown = fwp.teams_table(teams)
+    assert len(shown) == len(teams) == 72
+    not_run = shown[teams["status"] != "ran"]
+    assert len(not_run) == 6 and set(not_run["reward"]) == {"–"}
+    assert fwp.plus_minus(13.419, 0.5612) == "13.42 ± 0.56"
+    conj = fwp.conjecture_table(fwp.conjecture(fwp.load("teams")["runs"]))
+    assert list(conj.columns[:2]) == ["n", "map"] and len(conj) == 12
+    assert set(conj["performance"]) <= {"pairwise better", "pooled better", "no difference"}
+    cq = fwp.cq_table(fwp.load("cq")["summary"])
+    assert (cq["approach"] == "CQ (reference)").sum() == 9

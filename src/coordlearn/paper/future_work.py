@@ -22,10 +22,15 @@ import pandas as pd
 from scipy import stats
 
 from coordlearn.env.domains import DOMAIN_NAMES, Domain
+from coordlearn.env.nrobots import STANDARD_PLACEMENTS, STANDARD_ROBOTS, cell_of
 from coordlearn.experiment.future_work import folder, rebuild_command
 from coordlearn.experiment.manifest import ManifestError, verify
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import paper_tables
+from coordlearn.experiment.teams import team_reading
+from coordlearn.learners.idl import vision_distances
+from coordlearn.learners.idl_pooled import pooled_keys
+from coordlearn.learners.jsal_n import joint_table_bytes
 from coordlearn.paper import plotting
 from coordlearn.paper.claims import CLAIMS, Evidence
 
@@ -151,6 +156,141 @@ def delayed_table(summary: pd.DataFrame) -> pd.DataFrame:
     ].copy()
     out["x paper"] = out["joint_states"] / out["domain"].map(paper)
     return out.rename(columns={"xi_window": "K"})
+
+
+def plus_minus(mean: float, half: float, digits: int = 2) -> str:
+    """``mean ± half`` with ``digits`` decimals, or – where there is no mean."""
+    if mean is None or pd.isna(mean):
+        return "–"
+    return f"{mean:.{digits}f} ± {half:.{digits}f}"
+
+
+def placements_table(reading: Reading) -> pd.DataFrame:
+    """Table 11.A: per map of :data:`~coordlearn.env.nrobots.STANDARD_PLACEMENTS` and robot
+    count, every robot's start and goal (row, col) as ``reading`` places them, and each
+    robot's shortest path in moves."""
+    rows = []
+    for name in STANDARD_PLACEMENTS:
+        for n in STANDARD_ROBOTS:
+            dom = team_reading(reading, n).domain(name)
+            pairs = list(zip(dom.starts, dom.goals))
+            rows.append(
+                {
+                    "map": name,
+                    "robots": n,
+                    "starts": "  ".join(
+                        f"{k + 1}: {cell_of(dom, s)}" for k, (s, _) in enumerate(pairs)
+                    ),
+                    "goals": "  ".join(
+                        f"{k + 1}: {cell_of(dom, g)}" for k, (_, g) in enumerate(pairs)
+                    ),
+                    "shortest paths": ", ".join(
+                        str(int(dom.distances_from(s)[g])) for s, g in pairs
+                    ),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def sizes_table(
+    reading: Reading, maps: Sequence[str], robots: Sequence[int], budget: float
+) -> pd.DataFrame:
+    """Table 11.B: per map and robot count, N, JSAL's Q values (and whether one run fits in
+    ``budget`` bytes by the registry's hint), and the joint states that IDL-pairwise and
+    IDL-pooled could add at most per robot (pooled: the cells times the masks of seen cells
+    with at least one robot, :func:`~coordlearn.learners.idl_pooled.pooled_keys`)."""
+
+    rows = []
+    for name in maps:
+        for n in robots:
+            dom = team_reading(reading, n).domain(name)
+            cells = dom.n_cells
+            masks = pooled_keys(dom, vision_distances(dom, "euclidean"), 2.0, n)[2]
+            rows.append(
+                {
+                    "map": name,
+                    "robots": n,
+                    "N": cells,
+                    "JSAL Q values": float(cells) ** n * 4**n,
+                    "JSAL runs": "yes" if joint_table_bytes(cells, n) <= budget else "no",
+                    "pairwise at most": (n - 1) * cells * cells,
+                    "pooled at most": cells * (masks - 1),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def teams_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """Table 11.C: the team part's rows as Tables II and III show them (Reward, Collision and
+    Step with their 95% half-widths, Q values per robot; – where JSAL did not run)."""
+    return pd.DataFrame(
+        {
+            "n": summary["robots"],
+            "map": summary["domain"],
+            "approach": summary["approach"],
+            "reward": [plus_minus(m, h) for m, h in zip(summary["reward"], summary["reward_ci95"])],
+            "collision": [
+                plus_minus(m, h, 3)
+                for m, h in zip(summary["collision_fraction"], summary["collision_ci95"])
+            ],
+            "steps": [plus_minus(m, h, 1) for m, h in zip(summary["steps"], summary["steps_ci95"])],
+            "Q values": summary["q_values"],
+        }
+    )
+
+
+def conjecture_table(conj: pd.DataFrame) -> pd.DataFrame:
+    """Table 11.D: :func:`conjecture`'s differences (pairwise minus pooled) with their 95%
+    half-widths, and the two verdicts."""
+    return pd.DataFrame(
+        {
+            "n": conj["robots"],
+            "map": conj["domain"],
+            "reward: pairwise - pooled": [
+                plus_minus(m, h) for m, h in zip(conj["reward difference"], conj["reward ±"])
+            ],
+            "performance": conj["performance"],
+            "Q values: pairwise - pooled": [
+                plus_minus(m, h, 0) for m, h in zip(conj["Q difference"], conj["Q ±"])
+            ],
+            "cost": conj["cost"],
+        }
+    )
+
+
+def delayed_display(table: pd.DataFrame) -> pd.DataFrame:
+    """Table 11.E: :func:`delayed_table` as the chapter shows it."""
+    return pd.DataFrame(
+        {
+            "K": table["K"],
+            "map": table["domain"],
+            "joint states": table["joint_states"].map("{:.1f}".format),
+            "x paper": table["x paper"].map("{:.1f}".format),
+            "reward": [plus_minus(m, h) for m, h in zip(table["reward"], table["reward_ci95"])],
+            "collision": table["collision_fraction"].map("{:.3f}".format),
+            "from Q_c": table["coordinated_fraction"].map("{:.3f}".format),
+        }
+    )
+
+
+def cq_table(
+    summary: pd.DataFrame, approaches: Sequence[str] = ("IL", "IDL", "CQ", "JSAL")
+) -> pd.DataFrame:
+    """Table 11.G: the ``cq`` part's rows of ``approaches``, CQ labelled as a reference."""
+    rows = summary[summary["approach"].isin(approaches)]
+    return pd.DataFrame(
+        {
+            "map": rows["domain"],
+            "approach": rows["approach"].replace({"CQ": "CQ (reference)"}),
+            "reward": [plus_minus(m, h) for m, h in zip(rows["reward"], rows["reward_ci95"])],
+            "collision": [
+                plus_minus(m, h, 3)
+                for m, h in zip(rows["collision_fraction"], rows["collision_ci95"])
+            ],
+            "steps": [plus_minus(m, h, 1) for m, h in zip(rows["steps"], rows["steps_ci95"])],
+            "Q values": rows["q_values"],
+        }
+    )
 
 
 def delayed_claims(
