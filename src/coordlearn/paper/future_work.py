@@ -27,10 +27,9 @@ from coordlearn.experiment.future_work import folder, rebuild_command
 from coordlearn.experiment.manifest import ManifestError, verify
 from coordlearn.experiment.readings import Reading
 from coordlearn.experiment.reporting import paper_tables
-from coordlearn.experiment.teams import team_reading
+from coordlearn.experiment.teams import fits, team_reading
 from coordlearn.learners.idl import vision_distances
 from coordlearn.learners.idl_pooled import pooled_keys
-from coordlearn.learners.jsal_n import joint_table_bytes
 from coordlearn.paper import plotting
 from coordlearn.paper.claims import CLAIMS, Evidence
 
@@ -212,7 +211,8 @@ def sizes_table(
                     "robots": n,
                     "N": cells,
                     "JSAL Q values": float(cells) ** n * 4**n,
-                    "JSAL runs": "yes" if joint_table_bytes(cells, n) <= budget else "no",
+                    # the experiment's own rule (experiment.teams.fits), not a copy of it
+                    "JSAL runs": "yes" if fits(name, "JSAL", n, budget) else "no",
                     "pairwise at most": (n - 1) * cells * cells,
                     "pooled at most": cells * (masks - 1),
                 }
